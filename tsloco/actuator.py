@@ -1,0 +1,73 @@
+"""The authors' actuator model, applied where torques enter the simulation.
+
+From cassie-mujoco-sim (shared facts note): each motor's torque is limited by its
+torque–speed curve, ``tlim = 2·τmax·(1 − |ω|/ωmax)`` clipped to ``[0, τmax]``, and
+commands reach the joint after a fixed delay (default 6 ticks = 3 ms at 2 kHz).
+
+Order per tick: commanded joint torque → clip to ±τmax (gear × ctrlrange) → delay
+line → torque–speed limit at the motor's *current* speed → ``ctrl = τ / gear``.
+All quantities are joint-side (N·m, rad/s); ``ωmax`` is the no-load motor speed
+(Menagerie's actuator ``user`` field, RPM) divided by the gear ratio.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+def torque_speed_limit(tau: np.ndarray, omega: np.ndarray, tau_max: np.ndarray,
+                       omega_max: np.ndarray) -> np.ndarray:
+    """Clip ``tau`` to ±tlim(ω) with tlim = 2 τmax (1 − |ω|/ωmax), 0 ≤ tlim ≤ τmax."""
+    tlim = np.clip(2.0 * tau_max * (1.0 - np.abs(omega) / omega_max), 0.0, tau_max)
+    return np.clip(tau, -tlim, tlim)
+
+
+@dataclass
+class ActuatorConfig:
+    """``delay_ticks``: torque delay in 2 kHz ticks; ``speed_limit``: apply the curve."""
+
+    delay_ticks: int = 6
+    speed_limit: bool = True
+
+    def __post_init__(self):
+        if int(self.delay_ticks) != self.delay_ticks or self.delay_ticks < 0:
+            raise ValueError(f"actuator.delay_ticks must be a non-negative integer, got {self.delay_ticks!r}")
+        self.delay_ticks = int(self.delay_ticks)
+
+
+class ActuatorModel:
+    """Stateful per-simulation actuator: a delay line plus the torque–speed curve."""
+
+    def __init__(self, tau_max: np.ndarray, omega_max: np.ndarray, gear: np.ndarray,
+                 config: ActuatorConfig | None = None):
+        self.cfg = config or ActuatorConfig()
+        self.tau_max = np.asarray(tau_max, float)
+        self.omega_max = np.asarray(omega_max, float)
+        self.gear = np.asarray(gear, float)
+        self.buffer = np.zeros((self.cfg.delay_ticks + 1, len(self.tau_max)))
+        self.head = 0
+
+    @classmethod
+    def for_robot(cls, idx, config: ActuatorConfig | None = None) -> "ActuatorModel":
+        return cls(idx.torque_limit, idx.max_speed, idx.gear, config)
+
+    def reset(self) -> None:
+        self.buffer[:] = 0.0
+        self.head = 0
+
+    def __call__(self, tau_cmd: np.ndarray, omega: np.ndarray) -> np.ndarray:
+        """Joint torque applied this tick, given this tick's command and motor speeds."""
+        tau = np.clip(tau_cmd, -self.tau_max, self.tau_max)
+        n = len(self.buffer)
+        self.buffer[self.head] = tau
+        delayed = self.buffer[(self.head + 1) % n] if n > 1 else tau  # the oldest entry
+        self.head = (self.head + 1) % n
+        if self.cfg.speed_limit:
+            delayed = torque_speed_limit(delayed, omega, self.tau_max, self.omega_max)
+        return delayed
+
+    def ctrl(self, tau_cmd: np.ndarray, omega: np.ndarray) -> np.ndarray:
+        """MuJoCo ``ctrl`` (motor-side torque) for this tick."""
+        return self(tau_cmd, omega) / self.gear

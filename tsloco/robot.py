@@ -1,0 +1,147 @@
+"""Cassie's named indices, the state-estimator read-out, and measured GRFs.
+
+Paper: "Robot model for control" and "RL problem" (what is measurable on hardware).
+The controller and the policy see only :class:`EstimatedState` (what Cassie's state
+estimator provides); :func:`measured_grf` is simulator-side ground truth used by
+tests, rewards-free analysis and logging, never by a controller.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from tsloco.model import FOOT_SITES, PELVIS, SIDES
+
+MOTOR_JOINTS = ("hip-roll", "hip-yaw", "hip-pitch", "knee", "foot")
+PASSIVE_JOINTS = ("shin", "tarsus")  # measured passive joints (encoders), per leg
+SPRING_JOINTS = ("shin", "heel-spring")
+
+
+def _heading_rotation(quat: np.ndarray) -> np.ndarray:
+    """Rotation W<-H of the heading frame: the pelvis yaw only (conventions.md)."""
+    w, x, y, z = quat
+    yaw = np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+    c, s = np.cos(yaw), np.sin(yaw)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+heading_rotation = _heading_rotation
+
+
+@dataclass(frozen=True)
+class RobotIndex:
+    """qpos / dof / actuator indices by name, resolved from a compiled model.
+
+    Order of the 10 motors: left hip roll, hip yaw, hip pitch, knee, foot, then right
+    (the joint action order of conventions.md). Passive order: left shin, left tarsus,
+    right shin, right tarsus.
+    """
+
+    motor_qpos: np.ndarray
+    motor_dof: np.ndarray
+    passive_qpos: np.ndarray
+    passive_dof: np.ndarray
+    spring_dof: np.ndarray
+    actuator: np.ndarray
+    gear: np.ndarray
+    torque_limit: np.ndarray  # joint-side N·m = gear × ctrlrange
+    max_speed: np.ndarray  # joint-side rad/s = no-load motor speed / gear
+    foot_site: np.ndarray
+    foot_body: np.ndarray
+    pelvis_body: int
+    motor_names: tuple[str, ...] = field(default=())
+
+    @classmethod
+    def from_model(cls, m: mujoco.MjModel) -> "RobotIndex":
+        def jnt(name):
+            return m.joint(name)
+
+        motors = [f"{s}-{j}" for s in SIDES for j in MOTOR_JOINTS]
+        passive = [f"{s}-{j}" for s in SIDES for j in PASSIVE_JOINTS]
+        springs = [f"{s}-{j}" for s in SIDES for j in SPRING_JOINTS]
+        act = np.array([m.actuator(n).id for n in motors])
+        if not all(m.actuator_trnid[a, 0] == jnt(n).id for a, n in zip(act, motors)):
+            raise ValueError("actuator transmission does not match the motor joint names")
+        gear = m.actuator_gear[act, 0].copy()
+        ctrl_max = np.abs(m.actuator_ctrlrange[act]).max(axis=1)
+        rpm = m.actuator_user[act, 0].copy()  # Menagerie: max no-load motor RPM
+        return cls(
+            motor_qpos=np.array([jnt(n).qposadr[0] for n in motors]),
+            motor_dof=np.array([jnt(n).dofadr[0] for n in motors]),
+            passive_qpos=np.array([jnt(n).qposadr[0] for n in passive]),
+            passive_dof=np.array([jnt(n).dofadr[0] for n in passive]),
+            spring_dof=np.array([jnt(n).dofadr[0] for n in springs]),
+            actuator=act,
+            gear=gear,
+            torque_limit=gear * ctrl_max,
+            max_speed=rpm * 2.0 * np.pi / 60.0 / gear,
+            foot_site=np.array([m.site(n).id for n in FOOT_SITES]),
+            foot_body=np.array([m.body(f"{s}-foot").id for s in SIDES]),
+            pelvis_body=m.body(PELVIS).id,
+            motor_names=tuple(motors),
+        )
+
+
+@dataclass
+class EstimatedState:
+    """What Cassie's state estimator provides (paper: observation, 47 values).
+
+    base_linvel is in the world frame, base_angvel in the pelvis frame (gyro), as in
+    MuJoCo's free joint. foot_pos / foot_quat: the sole sites relative to the pelvis
+    origin, expressed in the heading frame (left row first); foot_quat is w, x, y, z.
+    """
+
+    base_pos: np.ndarray
+    base_quat: np.ndarray
+    base_linvel: np.ndarray
+    base_angvel: np.ndarray
+    motor_pos: np.ndarray
+    motor_vel: np.ndarray
+    passive_pos: np.ndarray
+    passive_vel: np.ndarray
+    foot_pos: np.ndarray
+    foot_quat: np.ndarray
+
+    @property
+    def heading(self) -> np.ndarray:
+        return _heading_rotation(self.base_quat)
+
+
+def read_state(m: mujoco.MjModel, d: mujoco.MjData, idx: RobotIndex) -> EstimatedState:
+    """Read the estimator's quantities from a simulation (kinematics must be current)."""
+    quat = d.qpos[3:7].copy()
+    R_h = _heading_rotation(quat)
+    pelvis = d.xpos[idx.pelvis_body]
+    foot_pos = (d.site_xpos[idx.foot_site] - pelvis) @ R_h
+    foot_quat = np.empty((2, 4))
+    for i, s in enumerate(idx.foot_site):
+        mujoco.mju_mat2Quat(foot_quat[i], (R_h.T @ d.site_xmat[s].reshape(3, 3)).ravel())
+    return EstimatedState(
+        base_pos=d.qpos[0:3].copy(), base_quat=quat,
+        base_linvel=d.qvel[0:3].copy(), base_angvel=d.qvel[3:6].copy(),
+        motor_pos=d.qpos[idx.motor_qpos].copy(), motor_vel=d.qvel[idx.motor_dof].copy(),
+        passive_pos=d.qpos[idx.passive_qpos].copy(), passive_vel=d.qvel[idx.passive_dof].copy(),
+        foot_pos=foot_pos, foot_quat=foot_quat)
+
+
+def measured_grf(m: mujoco.MjModel, d: mujoco.MjData, idx: RobotIndex) -> np.ndarray:
+    """Ground reaction force per foot (2 × 3, world frame, acting on the robot, +z up).
+
+    Sum over active contacts between a foot body's geoms and any non-robot geom
+    (the floor). Simulator side only: a controller must never read this.
+    """
+    grf = np.zeros((2, 3))
+    f6 = np.zeros(6)
+    for i in range(d.ncon):
+        c = d.contact[i]
+        b1, b2 = m.geom_bodyid[c.geom1], m.geom_bodyid[c.geom2]
+        for k, fb in enumerate(idx.foot_body):
+            if fb not in (b1, b2):
+                continue
+            mujoco.mj_contactForce(m, d, i, f6)
+            f_world = c.frame.reshape(3, 3).T @ f6[:3]  # force of geom1 on geom2
+            grf[k] += f_world if fb == b2 else -f_world
+    return grf
