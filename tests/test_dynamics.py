@@ -127,7 +127,7 @@ def test_lambda_is_the_leg_operational_inertia(robot, rng):
     for k in range(2):
         assert np.allclose(dyn.Lambda[k], dyn.Lambda[k].T)
         assert np.all(np.linalg.eigvalsh(dyn.Lambda[k]) > 0)
-        c = dyn.partition.leg_cols[k]
+        c = dyn.partition.task_cols[k]
         J = dyn.leg_jacobian(k)
         f = rng.normal(size=3)
         qdd = np.linalg.solve(dyn.M_r[np.ix_(c, c)], J.T @ f)

@@ -16,10 +16,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from tsloco.controllers.kernels import actuate
+
 
 def torque_speed_limit(tau: np.ndarray, omega: np.ndarray, tau_max: np.ndarray,
                        omega_max: np.ndarray) -> np.ndarray:
-    """Clip ``tau`` to ±tlim(ω) with tlim = 2 τmax (1 − |ω|/ωmax), 0 ≤ tlim ≤ τmax."""
+    """Clip ``tau`` to ±tlim(ω) with tlim = 2 τmax (1 − |ω|/ωmax), 0 ≤ tlim ≤ τmax.
+
+    (Written out for readers and tests; the simulation uses the compiled
+    :func:`tsloco.controllers.kernels.actuate`, which applies the same curve.)
+    """
     tlim = np.clip(2.0 * tau_max * (1.0 - np.abs(omega) / omega_max), 0.0, tau_max)
     return np.clip(tau, -tlim, tlim)
 
@@ -59,14 +65,9 @@ class ActuatorModel:
 
     def __call__(self, tau_cmd: np.ndarray, omega: np.ndarray) -> np.ndarray:
         """Joint torque applied this tick, given this tick's command and motor speeds."""
-        tau = np.clip(tau_cmd, -self.tau_max, self.tau_max)
-        n = len(self.buffer)
-        self.buffer[self.head] = tau
-        delayed = self.buffer[(self.head + 1) % n] if n > 1 else tau  # the oldest entry
-        self.head = (self.head + 1) % n
-        if self.cfg.speed_limit:
-            delayed = torque_speed_limit(delayed, omega, self.tau_max, self.omega_max)
-        return delayed
+        tau, self.head = actuate(np.asarray(tau_cmd, float), np.asarray(omega, float), self.tau_max,
+                                 self.omega_max, self.buffer, self.head, self.cfg.speed_limit)
+        return tau
 
     def ctrl(self, tau_cmd: np.ndarray, omega: np.ndarray) -> np.ndarray:
         """MuJoCo ``ctrl`` (motor-side torque) for this tick."""

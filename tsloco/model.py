@@ -79,7 +79,7 @@ def cassie_spec() -> mujoco.MjSpec:
         raise ModelNotFoundError(
             f"cannot load Cassie ({MENAGERIE_NAME}) through mujoco-menagerie: {where}. "
             f"Set MENAGERIE_ROOT to a directory containing {MENAGERIE_NAME}/ "
-            f"(e.g. a Menagerie checkout) or connect to the internet. Cause: {exc}") from exc
+            f"(e.g. a Menagerie checkout) or connect to the internet. Cause: {exc}") from None
 
 
 def _add_sole_sites(spec: mujoco.MjSpec) -> None:

@@ -23,15 +23,20 @@ origin*, expressed in H (the heading frame held at the current state);
 ``J_w`` (6 × 18) is the world-frame floating-base feet Jacobian, also in H.
 
 Λ and the swing gravity term follow the "leg as a manipulator on a fixed pelvis"
-formulation (conventions.md, Jacobian pitfall): per leg, with the leg's
-independent columns c (5 motors + rod spin),
+formulation (conventions.md, Jacobian pitfall). The manipulator's joints are the
+three that place the foot point, hip roll, hip pitch and knee (``task_cols``);
+hip yaw and foot pitch are the orientation joints, driven by the paper's joint PD
+τ_orient, and are held (locked) in this model. Per leg, c = task_cols:
 
-    Λ = (J_leg M_leg⁻¹ J_legᵀ)⁻¹,   J_leg = J_r[leg, c],  M_leg = M_r[c, c]
+    Λ = (J_leg M_leg⁻¹ J_legᵀ)⁻¹,   J_leg = J_r[leg, c] (3 × 3),  M_leg = M_r[c, c]
     gravity term g_x = Λ J_leg M_leg⁻¹ G_r[c]      (a foot-space force)
 
-so τ = J_legᵀ g_x holds a hung leg against gravity. On the floating-base M with
-the pelvis-relative J this term would be identically zero (pelvis and foot fall
-together) and a swing leg would sag ≈ g / K_P,z.
+so τ = J_legᵀ g_x = G_r[c] holds a hung leg against gravity exactly. Two rejected
+alternatives, measured on the hung robot with ẍ_des = 0: with all six leg columns
+(5 motors + rod spin) in J the gravity in J's null space is left to the PD and the
+foot sags 3–5 mm; on the floating-base M with the pelvis-relative J the term is
+identically zero (pelvis and foot fall together) and a swing leg would sag
+≈ g / K_P,z ≈ 2.5 cm.
 """
 
 from __future__ import annotations
@@ -39,6 +44,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+
+from tsloco.controllers.kernels import TASK_MOTORS, dependent_map, leg_operational_space
 
 LEGS = 2
 
@@ -51,7 +58,9 @@ class Partition:
     ``dep``: loop-dependent dofs under rigid springs; ``spring``: shin, heel spring.
     ``est_known`` / ``est_unknown``: the estimator's split (measured: base, motors,
     rod spins, shin, tarsus; solved from the loops: rod wy/wz, heel spring, crank,
-    plantar rod). ``leg_cols[k]``: leg k's columns in the reduced vector.
+    plantar rod). ``leg_cols[k]``: leg k's columns in the reduced vector (its 5
+    motors, then its rod spin); ``task_cols[k]``: its hip roll, hip pitch and knee,
+    the task-space controller's joints.
     """
 
     nv: int
@@ -62,6 +71,7 @@ class Partition:
     est_unknown: np.ndarray
     motor_cols: np.ndarray
     leg_cols: np.ndarray
+    task_cols: np.ndarray
 
     @property
     def n(self) -> int:
@@ -90,7 +100,7 @@ class Partition:
         leg_cols = np.array([[6, 7, 8, 9, 10, 16], [11, 12, 13, 14, 15, 17]])
         return cls(nv=m.nv, ind=np.array(ind), dep=np.array(dep), spring=np.array(spring),
                    est_known=np.array(known), est_unknown=np.array(unknown),
-                   motor_cols=motor_cols, leg_cols=leg_cols)
+                   motor_cols=motor_cols, leg_cols=leg_cols, task_cols=leg_cols[:, TASK_MOTORS])
 
 
 def velocity_map(Jc: np.ndarray, known: np.ndarray, unknown: np.ndarray, nv: int) -> np.ndarray:
@@ -99,10 +109,9 @@ def velocity_map(Jc: np.ndarray, known: np.ndarray, unknown: np.ndarray, nv: int
     P[known] = I, P[unknown] = −(AᵀA)⁻¹AᵀB (A = Jc[:, unknown], B = Jc[:, known]); the
     pseudo-inverse absorbs Jc's redundant rows. Dofs in neither set get zero rows.
     """
-    A, B = Jc[:, unknown], Jc[:, known]
     P = np.zeros((nv, len(known)))
     P[known, np.arange(len(known))] = 1.0
-    P[unknown] = -np.linalg.solve(A.T @ A, A.T @ B)
+    P[unknown] = dependent_map(np.ascontiguousarray(Jc[:, unknown]), np.ascontiguousarray(Jc[:, known]))
     return P
 
 
@@ -113,7 +122,7 @@ class ReducedDynamics:
     Shapes (n = 18): Gamma (nv × n), M_r (n × n), G_r, h_r (n), J_r, J_w (6 × n,
     left foot rows 0–2, right 3–5, heading frame), x, xd (2 × 3: feet relative to the
     pelvis origin, heading frame), Lambda (2 × 3 × 3), gravity_x (2 × 3: Λ J M⁻¹ G per
-    leg, fixed-pelvis leg model), R_heading (3 × 3, W <- H).
+    leg, fixed-pelvis leg on its task joints), R_heading (3 × 3, W <- H).
     """
 
     Gamma: np.ndarray
@@ -130,8 +139,8 @@ class ReducedDynamics:
     partition: Partition
 
     def leg_jacobian(self, leg: int) -> np.ndarray:
-        """J_leg (3 × 6): foot-relative-to-pelvis Jacobian on the leg's columns."""
-        return self.J_r[3 * leg:3 * leg + 3][:, self.partition.leg_cols[leg]]
+        """J_leg (3 × 3): foot-relative-to-pelvis Jacobian on the leg's task joints."""
+        return self.J_r[3 * leg:3 * leg + 3][:, self.partition.task_cols[leg]]
 
 
 def reduce(part: Partition, M, h, G, tau_passive, Jc, J_feet, J_pelvis, R_heading,
@@ -152,11 +161,9 @@ def reduce(part: Partition, M, h, G, tau_passive, Jc, J_feet, J_pelvis, R_headin
     Lam = np.empty((LEGS, 3, 3))
     grav = np.empty((LEGS, 3))
     for k in range(LEGS):
-        c = part.leg_cols[k]
-        Jl = J_rel[3 * k:3 * k + 3][:, c]
-        Ml = M_r[np.ix_(c, c)]
-        MinvJt = np.linalg.solve(Ml, Jl.T)
-        Lam[k] = np.linalg.inv(Jl @ MinvJt)
-        grav[k] = Lam[k] @ (MinvJt.T @ G_r[c])
+        c = part.task_cols[k]
+        Lam[k], grav[k] = leg_operational_space(np.ascontiguousarray(J_rel[3 * k:3 * k + 3][:, c]),
+                                                np.ascontiguousarray(M_r[np.ix_(c, c)]),
+                                                np.ascontiguousarray(G_r[c]))
     return ReducedDynamics(Gamma=Gam, M_r=M_r, G_r=G_r, h_r=h_r, J_r=J_rel, J_w=J_w, x=x, xd=xd,
                            Lambda=Lam, gravity_x=grav, R_heading=R_heading, partition=part)

@@ -1,0 +1,96 @@
+"""Compiled (numba) controller math shared by every path: one home per equation.
+
+Paper, "Task-space controller (2 kHz)" and "Joint-space baseline". These functions
+take plain arrays, so the Python controllers (either dynamics backend) and the
+whole-loop substep kernel (:mod:`tsloco.loop`) run the very same code.
+
+Per leg (heading frame H, conventions.md "Forces and signs"):
+
+* swing:  ẍ_des = K_P^sw (x_tgt − x) − K_D^sw ẋ;  f_sw = Λ ẍ_des + Λ J M⁻¹ G
+* stance: f_st = K_P^st (x_tgt − x) − K_D^st ẋ − F_ref   (F_ref a GRF; τ = Jᵀ f makes
+  the foot push the ground with f, so the ground pushes back with −f = F_ref)
+* τ_ID = Jᵀ (φ f_st + (1 − φ) f_sw)  (linear in f, so equal to φ τ_st + (1 − φ) τ_sw)
+* τ_orient = K_P^j (θ_tgt − θ) − K_D^j θ̇ on hip yaw and foot pitch.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+# motor order within a leg: hip roll, hip yaw, hip pitch, knee, foot
+HIP_YAW, FOOT = 1, 4
+# the task-space joints of a leg (they place the foot point; see dynamics/core.py)
+TASK_MOTORS = (0, 2, 3)
+
+
+@njit(cache=True)
+def dependent_map(A, B):
+    """−(AᵀA)⁻¹ Aᵀ B: dependent velocities per unit independent velocity (least squares)."""
+    return -np.linalg.solve(A.T @ A, A.T @ B)
+
+
+@njit(cache=True)
+def leg_operational_space(J, M, G):
+    """Λ = (J M⁻¹ Jᵀ)⁻¹ and the gravity term Λ J M⁻¹ G of one leg (fixed-pelvis model)."""
+    MinvJt = np.linalg.solve(M, J.T)
+    Lam = np.linalg.inv(J @ MinvJt)
+    return Lam, Lam @ (MinvJt.T @ G)
+
+
+@njit(cache=True)
+def task_space_torque(J, Lam, grav, x, xd, x_tgt, F_ref, phi, kp_sw, kd_sw, kp_st, kd_st):
+    """τ_ID (10,) for both legs from per-leg J (2, 3, 3) on the task joints
+    (hip roll, hip pitch, knee: ``TASK_MOTORS``), Λ (2, 3, 3), gravity term (2, 3),
+    feet x, ẋ, targets and F_ref (2, 3) and φ (2,). Hip yaw and foot get 0 here.
+    """
+    tau = np.zeros(10)
+    for k in range(2):
+        e = x_tgt[k] - x[k]
+        f_sw = Lam[k] @ (kp_sw * e - kd_sw * xd[k]) + grav[k]
+        f_st = kp_st * e - kd_st * xd[k] - F_ref[k]
+        f = phi[k] * f_st + (1.0 - phi[k]) * f_sw
+        Jk = np.ascontiguousarray(J[k])
+        for n in range(3):
+            tau[5 * k + TASK_MOTORS[n]] = Jk[0, n] * f[0] + Jk[1, n] * f[1] + Jk[2, n] * f[2]
+    return tau
+
+
+@njit(cache=True)
+def orientation_torque(q, qd, theta_tgt, kp_j, kd_j):
+    """Joint PD on hip yaw and foot pitch (10,): θ_tgt (4,) = [L yaw, L foot, R yaw, R foot]."""
+    tau = np.zeros(10)
+    for k in range(2):
+        for n, i in enumerate((HIP_YAW, FOOT)):
+            j = 5 * k + i
+            tau[j] = kp_j[n] * (theta_tgt[2 * k + n] - q[j]) - kd_j[n] * qd[j]
+    return tau
+
+
+@njit(cache=True)
+def joint_pd_torque(q, qd, q_tgt, kp, kd):
+    """Joint-space baseline τ = K_P (q_tgt − q) − K_D q̇ for the 10 motors."""
+    return kp * (q_tgt - q) - kd * qd
+
+
+@njit(cache=True)
+def actuate(tau_cmd, omega, tau_max, omega_max, buffer, head, speed_limit):
+    """The authors' actuator model for one tick; returns (applied τ, new head).
+
+    Clip to ±τmax, push into the delay line ``buffer`` (delay = len(buffer) − 1 ticks),
+    take the oldest entry, then the torque–speed curve tlim = 2 τmax (1 − |ω|/ωmax)
+    clipped to [0, τmax] at the current speed.
+    """
+    n = buffer.shape[0]
+    out = np.empty(tau_cmd.shape[0])
+    for i in range(tau_cmd.shape[0]):
+        buffer[head, i] = min(max(tau_cmd[i], -tau_max[i]), tau_max[i])
+    old = (head + 1) % n
+    for i in range(tau_cmd.shape[0]):
+        t = buffer[old, i]
+        if speed_limit:
+            lim = 2.0 * tau_max[i] * (1.0 - abs(omega[i]) / omega_max[i])
+            lim = min(max(lim, 0.0), tau_max[i])
+            t = min(max(t, -lim), lim)
+        out[i] = t
+    return out, old
