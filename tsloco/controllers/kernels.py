@@ -25,17 +25,66 @@ TASK_MOTORS = (0, 2, 3)
 
 
 @njit(cache=True)
+def spd_solve(A, B):
+    """X = A⁻¹ B for a small symmetric positive definite A (Cholesky, no LAPACK call:
+    these matrices are 3 × 3 to 10 × 10 and the call overhead would dominate)."""
+    n, m = A.shape[0], B.shape[1]
+    L = np.zeros((n, n))
+    for j in range(n):
+        s = A[j, j]
+        for k in range(j):
+            s -= L[j, k] * L[j, k]
+        if s <= 0.0:
+            raise ValueError("matrix is not positive definite")
+        L[j, j] = np.sqrt(s)
+        for i in range(j + 1, n):
+            s = A[i, j]
+            for k in range(j):
+                s -= L[i, k] * L[j, k]
+            L[i, j] = s / L[j, j]
+    X = np.empty((n, m))
+    for c in range(m):
+        for i in range(n):  # L y = b
+            s = B[i, c]
+            for k in range(i):
+                s -= L[i, k] * X[k, c]
+            X[i, c] = s / L[i, i]
+        for i in range(n - 1, -1, -1):  # Lᵀ x = y
+            s = X[i, c]
+            for k in range(i + 1, n):
+                s -= L[k, i] * X[k, c]
+            X[i, c] = s / L[i, i]
+    return X
+
+
+@njit(cache=True)
+def matmul(A, B, transpose_a=False):
+    """A B (or Aᵀ B) with plain loops: faster than a BLAS call for these tiny sizes."""
+    n = A.shape[1] if transpose_a else A.shape[0]
+    kk = A.shape[0] if transpose_a else A.shape[1]
+    C = np.zeros((n, B.shape[1]))
+    for i in range(n):
+        for k in range(kk):
+            a = A[k, i] if transpose_a else A[i, k]
+            if a != 0.0:
+                for j in range(B.shape[1]):
+                    C[i, j] += a * B[k, j]
+    return C
+
+
+@njit(cache=True)
 def dependent_map(A, B):
     """−(AᵀA)⁻¹ Aᵀ B: dependent velocities per unit independent velocity (least squares)."""
-    return -np.linalg.solve(A.T @ A, A.T @ B)
+    return -spd_solve(matmul(A, A, True), matmul(A, B, True))
 
 
 @njit(cache=True)
 def leg_operational_space(J, M, G):
     """Λ = (J M⁻¹ Jᵀ)⁻¹ and the gravity term Λ J M⁻¹ G of one leg (fixed-pelvis model)."""
-    MinvJt = np.linalg.solve(M, J.T)
-    Lam = np.linalg.inv(J @ MinvJt)
-    return Lam, Lam @ (MinvJt.T @ G)
+    MinvJt = spd_solve(M, np.ascontiguousarray(J.T))
+    Lam = spd_solve(matmul(J, MinvJt), np.eye(J.shape[0]))
+    a = matmul(MinvJt, G.reshape(-1, 1), True)  # J M⁻¹ G
+    return Lam, matmul(Lam, a)[:, 0]
 
 
 @njit(cache=True)

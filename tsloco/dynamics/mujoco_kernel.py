@@ -1,0 +1,241 @@
+"""Compiled MuJoCo backend for the 2 kHz loop: the controller's leg dynamics from
+``mjData`` arrays, with no Python and no MuJoCo call per tick.
+
+Same quantities and formulation as :func:`tsloco.dynamics.core.reduce` restricted to
+what the task-space controller needs per leg (J_leg, Λ, gravity term, x, ẋ), but
+computed from the kinematics ``mj_step1`` already produced: joint axes and anchors
+(``xaxis``, ``xanchor``, ``xmat``), sites, subtree centres of mass and the mass
+matrix. Point Jacobians are built column by column (axis × (p − anchor) for each
+ancestor dof), gravity as G_j = m_sub g [axis_j × (c_sub − anchor_j)]_z. Tests check
+every output against the Python backends.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+from numba import njit
+
+from tsloco.controllers.kernels import TASK_MOTORS, dependent_map, leg_operational_space, matmul
+from tsloco.dynamics.core import Partition
+from tsloco.dynamics.mujoco_backend import GRAVITY, loop_equalities
+from tsloco.robot import RobotIndex
+
+FREE_LIN, FREE_ROT, BALL, HINGE = 0, 1, 2, 3
+
+
+@dataclass
+class LegLayout:
+    """Static index arrays of the model for :func:`leg_task_dynamics`."""
+
+    leg_dofs: np.ndarray  # (2, 13) tree dofs of each leg
+    dep_l: np.ndarray  # (5,) local indices of the loop-dependent dofs
+    task_l: np.ndarray  # (3,) local indices of hip roll, hip pitch, knee
+    dof_kind: np.ndarray  # (nv,)
+    dof_jnt: np.ndarray
+    dof_body: np.ndarray
+    dof_sub: np.ndarray  # index within a ball joint (0..2)
+    anc: np.ndarray  # (nbody, nv) dof j moves body b
+    subtree_mass: np.ndarray
+    loop_body: np.ndarray  # (2, 2, 2) leg, loop, end
+    loop_anchor: np.ndarray  # (2, 2, 2, 3) local anchor points
+    foot_site: np.ndarray  # (2,)
+    foot_body: np.ndarray  # (2,)
+    pelvis: int
+
+    @classmethod
+    def from_model(cls, m: mujoco.MjModel) -> "LegLayout":
+        part, idx = Partition.from_model(m), RobotIndex.from_model(m)
+        leg_dofs = np.array([np.arange(6, 19), np.arange(19, 32)])
+        if not np.array_equal(np.sort(np.concatenate([part.dep, part.spring, part.ind[6:]])),
+                              np.arange(6, m.nv)):
+            raise ValueError("unexpected Cassie dof layout")
+        dep_l = np.array([np.where(leg_dofs[0] == j)[0][0] for j in part.dep[:5]])
+        task_l = idx.motor_dof[list(TASK_MOTORS)] - 6
+        kind = np.empty(m.nv, np.int64)
+        sub = np.zeros(m.nv, np.int64)
+        for j in range(m.nv):
+            jt, adr = m.dof_jntid[j], m.jnt_dofadr[m.dof_jntid[j]]
+            t = m.jnt_type[jt]
+            if t == mujoco.mjtJoint.mjJNT_FREE:
+                kind[j] = FREE_LIN if j - adr < 3 else FREE_ROT
+                sub[j] = (j - adr) % 3
+            elif t == mujoco.mjtJoint.mjJNT_BALL:
+                kind[j], sub[j] = BALL, j - adr
+            else:
+                kind[j] = HINGE
+        anc = np.zeros((m.nbody, m.nv), np.bool_)
+        for b in range(m.nbody):
+            bb = b
+            while bb > 0 and m.body_dofnum[bb] == 0:
+                bb = m.body_parentid[bb]
+            j = m.body_dofadr[bb] + m.body_dofnum[bb] - 1 if bb > 0 else -1
+            while j >= 0:
+                anc[b, j] = True
+                j = m.dof_parentid[j]
+        eqs = loop_equalities(m)
+        loop_body = np.zeros((2, 2, 2), np.int64)
+        loop_anchor = np.zeros((2, 2, 2, 3))
+        for e in eqs:
+            b1, b2 = m.eq_obj1id[e], m.eq_obj2id[e]
+            leg = 0 if m.body(b1).name.startswith("left") else 1
+            slot = 0 if "plantar" in m.body(b1).name else 1
+            loop_body[leg, slot] = (b1, b2)
+            loop_anchor[leg, slot] = (m.eq_data[e, 0:3], m.eq_data[e, 3:6])
+        return cls(leg_dofs=leg_dofs, dep_l=dep_l, task_l=task_l, dof_kind=kind,
+                   dof_jnt=m.dof_jntid.astype(np.int64), dof_body=m.dof_bodyid.astype(np.int64),
+                   dof_sub=sub, anc=anc, subtree_mass=m.body_subtreemass.copy(),
+                   loop_body=loop_body, loop_anchor=loop_anchor,
+                   foot_site=idx.foot_site.astype(np.int64), foot_body=idx.foot_body.astype(np.int64),
+                   pelvis=int(idx.pelvis_body))
+
+    def args(self):
+        """The arrays in the order :func:`leg_task_dynamics` takes them."""
+        return (self.leg_dofs, self.dep_l, self.task_l, self.dof_kind, self.dof_jnt, self.dof_body,
+                self.dof_sub, self.anc, self.subtree_mass, self.loop_body, self.loop_anchor,
+                self.foot_site, self.foot_body, self.pelvis)
+
+
+@njit(cache=True)
+def heading_from_quat(q):
+    yaw = np.arctan2(2.0 * (q[0] * q[3] + q[1] * q[2]), 1.0 - 2.0 * (q[2] * q[2] + q[3] * q[3]))
+    c, s = np.cos(yaw), np.sin(yaw)
+    R = np.zeros((3, 3))
+    R[0, 0], R[0, 1], R[1, 0], R[1, 1], R[2, 2] = c, -s, s, c, 1.0
+    return R
+
+
+@njit(cache=True)
+def _dof_frame(j, kind, jnt, body, sub, xmat, xanchor, xaxis, axis, anchor):
+    """World axis and anchor of dof j (written into ``axis``/``anchor``)."""
+    for r in range(3):
+        if kind[j] == HINGE:
+            axis[r] = xaxis[jnt[j], r]
+        else:  # ball: the body frame's axes (MuJoCo ball dofs are local angular velocity)
+            axis[r] = xmat[body[j], 3 * r + sub[j]]
+        anchor[r] = xanchor[jnt[j], r]
+
+
+@njit(cache=True)
+def _point_jac_add(J, row, p, b, dofs, cols, axes, anchors, anc, sign):
+    """J[row:row+3, i] += sign · ∂p/∂q for the leg dofs cols[i], p a world point on body b
+    (column = axis × (p − anchor) if the dof moves body b)."""
+    for i in range(cols.shape[0]):
+        c = cols[i]
+        if anc[b, dofs[c]]:
+            a, o = axes[c], anchors[c]
+            r0, r1, r2 = p[0] - o[0], p[1] - o[1], p[2] - o[2]
+            J[row, i] += sign * (a[1] * r2 - a[2] * r1)
+            J[row + 1, i] += sign * (a[2] * r0 - a[0] * r2)
+            J[row + 2, i] += sign * (a[0] * r1 - a[1] * r0)
+
+
+@njit(cache=True)
+def _point_jac_into(J, row, p, b, dofs, cols, axes, anchors, anc, sign):
+    J[row:row + 3] = 0.0
+    _point_jac_add(J, row, p, b, dofs, cols, axes, anchors, anc, sign)
+
+
+@njit(cache=True)
+def _world_point(xpos, xmat, b, local, p):
+    for r in range(3):
+        p[r] = xpos[b, r] + xmat[b, 3 * r] * local[0] + xmat[b, 3 * r + 1] * local[1] + xmat[b, 3 * r + 2] * local[2]
+    return p
+
+
+@njit(cache=True)
+def leg_task_dynamics(qpos, qvel, M, xpos, xmat, xanchor, xaxis, site_xpos, subtree_com,
+                      leg_dofs, dep_l, task_l, kind, jnt, body, sub, anc, subtree_mass,
+                      loop_body, loop_anchor, foot_site, foot_body, pelvis):
+    """Per-leg J_leg, Λ, gravity term (task joints, heading frame), x and ẋ.
+
+    Arrays are mjData's (2-D: xpos (nbody, 3), xmat (nbody, 9), M (nv, nv) full).
+    Returns J (2, 3, 3), Lam (2, 3, 3), grav (2, 3), x (2, 3), xd (2, 3).
+    Γ restricted to the task joints is nonzero only on the task and dependent rows
+    ("active" dofs), so only those columns of the Jacobians are formed.
+    """
+    R_h = heading_from_quat(qpos[3:7])
+    J_out, L_out = np.zeros((2, 3, 3)), np.zeros((2, 3, 3))
+    g_out, x_out, xd_out = np.zeros((2, 3)), np.zeros((2, 3)), np.zeros((2, 3))
+    n = leg_dofs.shape[1]
+    nd, nt = dep_l.shape[0], task_l.shape[0]
+    na = nd + nt
+    act = np.empty(na, np.int64)  # local indices: task joints first, then dependent dofs
+    act[:nt] = task_l
+    act[nt:] = dep_l
+    w_pel = np.empty(3)  # pelvis angular velocity in the world
+    for r in range(3):
+        w_pel[r] = xmat[pelvis, 3 * r] * qvel[3] + xmat[pelvis, 3 * r + 1] * qvel[4] + xmat[pelvis, 3 * r + 2] * qvel[5]
+    axes, anchors = np.empty((n, 3)), np.empty((n, 3))
+    p1, p2, full = np.empty(3), np.empty(3), np.arange(n)
+    Jc = np.empty((6, na))
+    Gam = np.zeros((na, nt))
+    M_leg, G_leg, J_site = np.zeros((nt, nt)), np.zeros(nt), np.empty((3, n))
+    for k in range(2):
+        dofs = leg_dofs[k]
+        for c in range(n):
+            _dof_frame(dofs[c], kind, jnt, body, sub, xmat, xanchor, xaxis, axes[c], anchors[c])
+        for s in range(2):
+            _world_point(xpos, xmat, loop_body[k, s, 0], loop_anchor[k, s, 0], p1)
+            _world_point(xpos, xmat, loop_body[k, s, 1], loop_anchor[k, s, 1], p2)
+            _point_jac_into(Jc, 3 * s, p1, loop_body[k, s, 0], dofs, act, axes, anchors, anc, 1.0)
+            _point_jac_add(Jc, 3 * s, p2, loop_body[k, s, 1], dofs, act, axes, anchors, anc, -1.0)
+        D = dependent_map(np.ascontiguousarray(Jc[:, nt:]), np.ascontiguousarray(Jc[:, :nt]))
+        Gam[:] = 0.0
+        for i in range(nt):
+            Gam[i, i] = 1.0
+        Gam[nt:] = D
+        # M_leg = Γᵀ M Γ and G_leg = Γᵀ G over the active dofs
+        M_leg[:] = 0.0
+        G_leg[:] = 0.0
+        for i in range(na):
+            di = dofs[act[i]]
+            a, o = axes[act[i]], anchors[act[i]]
+            b = body[di]
+            gi = subtree_mass[b] * 9.81 * (a[0] * (subtree_com[b, 1] - o[1]) - a[1] * (subtree_com[b, 0] - o[0]))
+            for u in range(nt):
+                G_leg[u] += Gam[i, u] * gi
+            for j in range(na):
+                mij = M[di, dofs[act[j]]]
+                if mij != 0.0:
+                    for u in range(nt):
+                        gu = Gam[i, u] * mij
+                        for w in range(nt):
+                            M_leg[u, w] += gu * Gam[j, w]
+        p = site_xpos[foot_site[k]]
+        _point_jac_into(J_site, 0, p, foot_body[k], dofs, full, axes, anchors, anc, 1.0)
+        J_w = np.zeros((3, nt))
+        for i in range(na):
+            for r in range(3):
+                for u in range(nt):
+                    J_w[r, u] += J_site[r, act[i]] * Gam[i, u]
+        J_leg = matmul(R_h, J_w, True)
+        Lam, grav = leg_operational_space(J_leg, M_leg, G_leg)
+        dp = p - xpos[pelvis]
+        v = np.zeros(3)
+        for c in range(n):
+            for r in range(3):
+                v[r] += J_site[r, c] * qvel[dofs[c]]
+        v[0] += w_pel[1] * dp[2] - w_pel[2] * dp[1]
+        v[1] += w_pel[2] * dp[0] - w_pel[0] * dp[2]
+        v[2] += w_pel[0] * dp[1] - w_pel[1] * dp[0]
+        J_out[k], L_out[k], g_out[k] = J_leg, Lam, grav
+        for r in range(3):
+            for c in range(3):
+                x_out[k, r] += R_h[c, r] * dp[c]
+                xd_out[k, r] += R_h[c, r] * v[c]
+    return J_out, L_out, g_out, x_out, xd_out
+
+
+def leg_task_dynamics_from_data(m: mujoco.MjModel, d: mujoco.MjData, layout: LegLayout, M=None):
+    """Convenience wrapper for tests/Python callers (kinematics must be current)."""
+    if M is None:
+        M = np.zeros((m.nv, m.nv))
+        mujoco.mj_fullM(m, d, M)
+    return leg_task_dynamics(d.qpos, d.qvel, M, d.xpos, d.xmat, d.xanchor, d.xaxis, d.site_xpos,
+                             d.subtree_com, *layout.args())
+
+
+del GRAVITY  # the kernel hard-codes g = 9.81 m/s² like the MuJoCo backend
