@@ -71,6 +71,31 @@ def _as_ptr(typingctx, addr):
     return sig, codegen
 
 
+@njit(cache=True)
+def controller_torque(task, q, qd, ref, residual, theta_ref, qpos, qvel, M, xpos, xmat, xanchor,
+                      xaxis, site_xpos, subtree_com, kp_sw, kd_sw, kp_st, kd_st, kp_o, kd_o, kp_j,
+                      kd_j, leg_dofs, dep_l, task_l, kind, jnt, body, sub, anc, subtree_mass,
+                      loop_body, loop_anchor, foot_site, foot_body, pelvis):
+    """Commanded motor torques (10,) of one tick, plus feet x and targets (2, 3).
+
+    ``ref`` is the reference row at the current phase (x_ref, F_ref, φ, q_ref);
+    ``residual`` the policy's (10,) in the action order of conventions.md.
+    """
+    if task:
+        J, Lam, grav, x, xd = leg_task_dynamics(
+            qpos, qvel, M, xpos, xmat, xanchor, xaxis, site_xpos, subtree_com, leg_dofs, dep_l,
+            task_l, kind, jnt, body, sub, anc, subtree_mass, loop_body, loop_anchor, foot_site,
+            foot_body, pelvis)
+        x_tgt = (ref[X_REF] + residual[0:6]).reshape(2, 3)
+        F_ref = ref[F_REF].copy().reshape(2, 3)
+        tau = task_space_torque(J, Lam, grav, x, xd, x_tgt, F_ref, ref[PHI].copy(),
+                                kp_sw, kd_sw, kp_st, kd_st)
+        tau += orientation_torque(q, qd, theta_ref + residual[6:10], kp_o, kd_o)
+        return tau, x, x_tgt
+    tau = joint_pd_torque(q, qd, ref[Q_MOTOR] + residual, kp_j, kd_j)
+    return tau, np.zeros((2, 3)), np.zeros((2, 3))
+
+
 # fields of mjData the kernel reads or writes, by address (stable: not in the arena)
 FIELDS = ("qpos", "qvel", "ctrl", "xpos", "xmat", "xanchor", "xaxis", "site_xpos", "subtree_com")
 
@@ -105,20 +130,14 @@ def _run(n_ticks, m_ptr, d_ptr, f_ptr, dims, M_buf, task, residual, theta_ref, s
             ref = interp_ref(table, speeds, speed[e], phase[e])
             if task:
                 _mj_fullM(m_ptr, d_ptr[e], M.ctypes.data)
-                J, Lam, grav, x, xd = leg_task_dynamics(
-                    qpos, qvel, M, xpos, xmat, xanchor, xaxis, site_xpos, subtree_com, leg_dofs,
-                    dep_l, task_l, kind, jnt, body, sub, anc, subtree_mass, loop_body, loop_anchor,
-                    foot_site, foot_body, pelvis)
-                x_tgt = (ref[X_REF] + residual[e, 0:6]).reshape(2, 3)
-                F_ref = ref[F_REF].copy().reshape(2, 3)
-                tau = task_space_torque(J, Lam, grav, x, xd, x_tgt, F_ref, ref[PHI].copy(),
-                                        kp_sw, kd_sw, kp_st, kd_st)
-                tau += orientation_torque(q, qd, theta_ref + residual[e, 6:10], kp_o, kd_o)
-                if log_on:
-                    log_x[e, t] = x.ravel()
-                    log_xtgt[e, t] = x_tgt.ravel()
-            else:
-                tau = joint_pd_torque(q, qd, ref[Q_MOTOR] + residual[e], kp_j, kd_j)
+            tau, x, x_tgt = controller_torque(
+                task, q, qd, ref, residual[e], theta_ref, qpos, qvel, M, xpos, xmat, xanchor, xaxis,
+                site_xpos, subtree_com, kp_sw, kd_sw, kp_st, kd_st, kp_o, kd_o, kp_j, kd_j,
+                leg_dofs, dep_l, task_l, kind, jnt, body, sub, anc, subtree_mass, loop_body,
+                loop_anchor, foot_site, foot_body, pelvis)
+            if log_on:
+                log_x[e, t] = x.ravel()
+                log_xtgt[e, t] = x_tgt.ravel()
             applied, heads[e] = actuate(tau, qd, tau_max, omega_max, buffers[e], heads[e], speed_limit)
             for i in range(10):
                 ctrl[act_id[i]] = applied[i] / gear[i]

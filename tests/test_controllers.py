@@ -1,0 +1,198 @@
+"""Task-space controller and joint PD, tested as physics (paper: "Task-space
+controller (2 kHz)"): a hung robot holding and tracking setpoints, continuous
+torques through stance/swing switching, commanded forces appearing at the contacts,
+and the same torques from both dynamics backends and the compiled loop."""
+
+import mujoco
+import numpy as np
+import pytest
+
+from tsloco.actuator import ActuatorConfig
+from tsloco.controllers.gains import Gains, GainError
+from tsloco.controllers.task_space import JointPDController, TaskSpaceController
+from tsloco.dynamics import MujocoDynamics, PinocchioDynamics, random_state
+from tsloco.dynamics.mujoco_kernel import LegLayout
+from tsloco.loop import BatchLoop, controller_torque
+from tsloco.reference_table import F_REF, PHI, Q_MOTOR, X_REF, RefTable
+from tsloco.robot import RobotIndex, read_state
+from tsloco.sim import CassieSim
+
+
+def _const_ref(m, x=None, F=None, phi=(0.0, 0.0)):
+    """A constant reference: feet at x (default: where 'home' puts them), F_ref, φ."""
+    ref = RefTable.standing(m)
+    if x is not None:
+        ref.table[:, :, X_REF] = np.asarray(x).ravel()
+    ref.table[:, :, F_REF] = 0.0 if F is None else np.asarray(F).ravel()
+    ref.table[:, :, PHI] = phi
+    return ref
+
+
+def _hung_run(residual, seconds, settle=0.5):
+    """Hung robot, swing mode, target = feet after settling (+ residual): feet error log."""
+    loop = BatchLoop(1, "task", "hung", threads=1)
+    loop.reference = _const_ref(loop.m)  # targets = home feet while settling
+    for _ in range(int(settle * 40)):
+        loop.run(n_ticks=50)
+    mujoco.mj_forward(loop.m, loop.datas[0])
+    x0 = read_state(loop.m, loop.datas[0], loop.idx).foot_pos
+    loop.reference = _const_ref(loop.m, x=x0)
+    logs = [loop.run(np.r_[residual, np.zeros(4)][None], n_ticks=50, log=True) for _ in range(int(seconds * 40))]
+    x = np.concatenate([lg["x"][0] for lg in logs])
+    xt = np.concatenate([lg["x_target"][0] for lg in logs])
+    return x - xt
+
+
+def test_hung_leg_holds_its_pose_with_zero_desired_acceleration():
+    """Target = current foot position: gravity compensation alone holds both legs."""
+    err = _hung_run(np.zeros(6), 1.0)
+    worst = np.abs(err).max(axis=0).reshape(2, 3)
+    print("hold error over 1 s (mm), rows L/R, cols x/y/z:\n", np.round(worst * 1e3, 3))
+    assert worst.max() < 3e-3
+
+
+@pytest.mark.parametrize("axis", [0, 1, 2])
+def test_swing_setpoint_step_is_reached_and_held(axis):
+    step = np.zeros(6)
+    step[[axis, axis + 3]] = 0.05
+    err = _hung_run(step, 2.0)
+    last = np.abs(err[-1000:]).max()
+    e = np.abs(err[:, [axis, axis + 3]]).max(axis=1)
+    settle = (np.where(e > 0.02 * 0.05)[0].max() + 1) * 0.0005
+    print(f"axis {'xyz'[axis]}: max error over the last 0.5 s {last * 1e3:.2f} mm, "
+          f"settling time to 2 % (1 mm) {settle:.3f} s")
+    assert last <= 0.01
+
+
+def test_torque_is_continuous_through_stance_swing_ramps():
+    """φ ramps 0 → 1 → 0 over 20 ms: tick-to-tick torque changes stay within what the
+    ramp implies, |Δφ|·|τ(φ=1) − τ(φ=0)|, plus the state's own evolution."""
+    sim = CassieSim("hung", ActuatorConfig(delay_ticks=0, speed_limit=False))
+    dyn, ctl = MujocoDynamics(sim.m, sim.d), TaskSpaceController()
+    mujoco.mj_forward(sim.m, sim.d)
+    x0 = dyn.compute().x.copy()
+    F = np.array([[0, 0, 30.0], [0, 0, 30.0]])  # moderate: the hung feet push into the air
+    ticks = 400
+    phi_t = np.clip(np.minimum(np.arange(ticks) - 100, 300 - np.arange(ticks)) / 40.0, 0, 1)
+    prev, worst_excess, worst_jump = None, 0.0, 0.0
+    for t in range(ticks):
+        r, est = dyn.compute(), sim.state()
+        phi = np.array([phi_t[t], phi_t[t]])
+        tau = ctl.torque(r, est, x0, F, phi)
+        if prev is not None:
+            span = np.abs(ctl.torque(r, est, x0, F, np.ones(2)) - ctl.torque(r, est, x0, F, np.zeros(2)))
+            implied = abs(phi_t[t] - phi_t[t - 1]) * span
+            jump = np.abs(tau - prev)
+            worst_jump = max(worst_jump, jump.max())
+            worst_excess = max(worst_excess, (jump - implied).max())
+        prev = tau
+        sim.step(tau)
+        mujoco.mj_forward(sim.m, sim.d)
+    print(f"max tick-to-tick torque change {worst_jump:.3f} N m; beyond the ramp's share {worst_excess:.3f} N m;"
+          f" a hard switch would jump {np.abs(span).max():.2f} N m")
+    assert worst_excess < 0.25  # what the state itself changes in one 0.5 ms tick
+    # a hard switch (no ramp) would jump by the full span in one tick
+    assert worst_jump < 0.2 * np.abs(span).max()
+
+
+@pytest.mark.parametrize("F_cmd", [[0.0, 0.0, 120.0], [30.0, 0.0, 100.0], [0.0, -25.0, 100.0]])
+def test_commanded_stance_force_appears_at_the_contacts(F_cmd):
+    """Held pelvis, both feet in stance on the floor, x_target = measured x: the
+    measured GRF changes by F_ref between F_ref = 0 and F_ref = F_cmd."""
+    F_cmd = np.array(F_cmd)
+    grf = []
+    for F in (np.zeros(3), F_cmd):
+        sim = CassieSim("held")
+        dyn, ctl = MujocoDynamics(sim.m, sim.d), TaskSpaceController()
+        mujoco.mj_forward(sim.m, sim.d)
+        x_tgt = dyn.compute().x.copy()
+        acc = []
+        for t in range(1600):
+            r, est = dyn.compute(), sim.state()
+            sim.step(ctl.torque(r, est, x_tgt, np.stack([F, F]), np.ones(2)))
+            mujoco.mj_forward(sim.m, sim.d)
+            if t >= 1200:
+                acc.append(sim.grf())
+        grf.append(np.mean(acc, axis=0))
+    delta = grf[1] - grf[0]
+    print(f"F_ref {F_cmd} N per foot: measured ΔGRF L {np.round(delta[0], 1)}, R {np.round(delta[1], 1)}")
+    for k in range(2):
+        assert np.linalg.norm(delta[k] - F_cmd) <= 0.10 * np.linalg.norm(F_cmd)
+
+
+def test_backends_and_compiled_loop_give_the_same_torques(robot, rng):
+    idx = RobotIndex.from_model(robot)
+    layout = LegLayout.from_model(robot)
+    pin_dyn = PinocchioDynamics(robot)
+    ctl, g = TaskSpaceController(), Gains()
+    M = np.zeros((robot.nv, robot.nv))
+    for _ in range(10):
+        q, v = random_state(robot, rng, rod_spin=False)
+        d = mujoco.MjData(robot)
+        d.qpos[:], d.qvel[:] = q, v
+        mujoco.mj_forward(robot, d)
+        est = read_state(robot, d, idx)
+        x_tgt = est.foot_pos + rng.normal(scale=0.05, size=(2, 3))
+        F = rng.normal(scale=100.0, size=(2, 3))
+        phi = rng.uniform(0, 1, 2)
+        theta = g.theta_ref() + rng.normal(scale=0.1, size=4)
+        t_mj = ctl.torque(MujocoDynamics(robot, d).compute(), est, x_tgt, F, phi, theta)
+        t_pin = ctl.torque(pin_dyn.compute(est), est, x_tgt, F, phi, theta)
+        ref = np.zeros(24)
+        ref[F_REF], ref[PHI] = F.ravel(), phi
+        residual = np.r_[(x_tgt - 0.0).ravel(), theta - g.theta_ref()]
+        mujoco.mj_fullM(robot, d, M)
+        t_kernel, _, _ = controller_torque(
+            True, est.motor_pos, est.motor_vel, ref, residual, g.theta_ref(), d.qpos, d.qvel, M,
+            d.xpos, d.xmat, d.xanchor, d.xaxis, d.site_xpos, d.subtree_com, g.kp_swing, g.kd_swing,
+            g.kp_stance, g.kd_stance, g.kp_orient, g.kd_orient, g.kp_joint10, g.kd_joint10, *layout.args())
+        scale = np.abs(t_mj).max()
+        assert np.abs(t_pin - t_mj).max() <= 1e-6 * scale
+        assert np.abs(t_kernel - t_mj).max() <= 1e-9 * scale
+
+
+def test_compiled_loop_reproduces_the_python_loop():
+    """Same model, actuator (6-tick delay, speed limit) and controller: same trajectory."""
+    ref_loop = BatchLoop(1, "task", "floor", threads=1)
+    sim = CassieSim("floor")
+    dyn, ctl = MujocoDynamics(sim.m, sim.d), TaskSpaceController()
+    row = ref_loop.reference.evaluate(0.0, 0.0)
+    res = np.array([0.02, 0, 0.03, -0.01, 0.01, 0, 0.05, 0, 0, -0.05])
+    ref_loop.run(res[None], n_ticks=200)
+    for _ in range(200):
+        mujoco.mj_forward(sim.m, sim.d)
+        est = sim.state()
+        tau = ctl.torque(dyn.compute(), est, row[X_REF].reshape(2, 3) + res[:6].reshape(2, 3),
+                         row[F_REF].reshape(2, 3), row[PHI], ctl.gains.theta_ref() + res[6:])
+        sim.step(tau)
+    np.testing.assert_allclose(ref_loop.datas[0].qpos, sim.d.qpos, atol=1e-8)
+
+
+def test_joint_pd_loop_matches_python_and_tracks_on_hung_robot():
+    loop = BatchLoop(1, "joint", "hung", threads=1)
+    q_ref = loop.reference.table[0, 0, Q_MOTOR]
+    res = np.array([0.05, 0.0, 0.1, -0.1, 0.1] * 2)
+    for _ in range(40):
+        loop.run(res[None], n_ticks=50)
+    sim = CassieSim("hung")
+    pd = JointPDController()
+    for _ in range(2000):
+        sim.step(pd.torque(sim.state(), q_ref + res))
+    np.testing.assert_allclose(loop.datas[0].qpos, sim.d.qpos, atol=1e-8)
+    err = np.abs(sim.state().motor_pos - (q_ref + res))
+    assert err.max() < 0.1  # PD with gravity sag, no integral action
+
+
+def test_gains_are_validated():
+    with pytest.raises(GainError, match="kp_swing must have 3 entries"):
+        Gains(kp_swing=[1, 2])
+    with pytest.raises(GainError, match="non-negative"):
+        Gains(kd_stance=[1, -2, 3])
+    with pytest.raises(GainError, match="unknown gains"):
+        Gains.from_config({"kp_swingg": [1, 2, 3]})
+    assert Gains.from_config({"kp_swing": [1, 2, 3]}).kp_swing.tolist() == [1, 2, 3]
+
+
+def test_unknown_action_space_lists_choices():
+    with pytest.raises(ValueError, match="task, joint"):
+        BatchLoop(1, "torque")

@@ -1,0 +1,149 @@
+"""``python -m tsloco.bench``: the 2 kHz substep loop against bare MuJoCo, in one run.
+
+For each controller (task space, joint PD) a 0.5 s standing trajectory (20 policy
+steps × 50 ticks, zero residuals, standing reference, Cassie on the floor and still
+up) is run by the compiled loop on one core; its applied per-tick controls are then
+replayed open loop by ``mujoco.rollout`` (MuJoCo's C loop) from the same initial
+state, so states and contacts match (the replay's final state is checked). Ratios
+are controlled ÷ bare policy steps/s on that same trajectory. The Pinocchio backend
+(the hardware path: Python per tick) and all-core throughput of the batched loop
+in the training configuration are reported too.
+
+``--json`` prints one JSON object with the keys listed in the issue.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+
+import mujoco
+import mujoco.rollout
+import numpy as np
+from rich.console import Console
+from rich.table import Table
+
+from tsloco.loop import BatchLoop
+
+STEPS, TICKS = 20, 50
+
+
+def _controlled(loop: BatchLoop, reps: int) -> tuple[float, np.ndarray, np.ndarray]:
+    """Policy steps/s of the loop (one env, fixed trajectory), its controls and final qpos."""
+    loop.reset(0)
+    log = [loop.run(n_ticks=TICKS, log=True)["tau"][0] for _ in range(STEPS)]
+    final = loop.datas[0].qpos.copy()
+    ctrl = np.concatenate(log) / loop.idx.gear
+    best = np.inf
+    for _ in range(reps):
+        loop.reset(0)
+        t = time.perf_counter()
+        for _ in range(STEPS):
+            loop.run(n_ticks=TICKS)
+        best = min(best, time.perf_counter() - t)
+    np.testing.assert_allclose(loop.datas[0].qpos, final, atol=1e-9)  # deterministic
+    return STEPS / best, ctrl, final
+
+
+def _bare(loop: BatchLoop, ctrl: np.ndarray, final: np.ndarray, reps: int) -> float:
+    m = loop.m
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, 0)
+    mujoco.mj_forward(m, d)
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    x0 = np.zeros(mujoco.mj_stateSize(m, spec))
+    mujoco.mj_getState(m, d, x0, spec)
+    u = np.zeros((1, len(ctrl), m.nu))
+    u[0][:, loop.idx.actuator] = ctrl
+    best = np.inf
+    for _ in range(reps):
+        t = time.perf_counter()
+        state, _ = mujoco.rollout.rollout(m, d, x0[None], u)
+        best = min(best, time.perf_counter() - t)
+    qpos_end = state[0, -1, 1:1 + m.nq]  # FULLPHYSICS = [time, qpos, qvel, ...]
+    if np.max(np.abs(qpos_end - final)) > 1e-6:
+        raise RuntimeError("bare replay diverged from the controlled trajectory")
+    return STEPS / best
+
+
+def _pinocchio(seconds_steps: int = 4) -> float:
+    """Task-space controller on the Pinocchio backend, Python per tick (hardware path)."""
+    from tsloco.controllers.task_space import TaskSpaceController
+    from tsloco.dynamics import PinocchioDynamics
+    from tsloco.model import robot_model
+    from tsloco.reference_table import F_REF, PHI, X_REF, RefTable
+    from tsloco.sim import CassieSim
+
+    sim = CassieSim("floor")
+    dyn = PinocchioDynamics(robot_model())
+    ctl = TaskSpaceController()
+    ref = RefTable.standing(sim.m).evaluate(0.0, 0.0)
+    x_ref, F_ref, phi = ref[X_REF].reshape(2, 3), ref[F_REF].reshape(2, 3), ref[PHI]
+    est = sim.state()
+    ctl.torque(dyn.compute(est), est, x_ref, F_ref, phi)  # compile outside the timing
+    t = time.perf_counter()
+    for _ in range(seconds_steps * TICKS):
+        est = sim.state()
+        sim.step(ctl.torque(dyn.compute(est), est, x_ref, F_ref, phi))
+    return seconds_steps / (time.perf_counter() - t)
+
+
+def _all_cores(action: str, n_envs: int, threads: int) -> float:
+    loop = BatchLoop(n_envs, action, threads=threads)
+    loop.run(n_ticks=TICKS)
+    for e in range(n_envs):
+        loop.reset(e)
+    t = time.perf_counter()
+    for _ in range(5):
+        loop.run(n_ticks=TICKS)
+    return 5 * n_envs / (time.perf_counter() - t)
+
+
+def run(reps: int = 5, envs: int = 32, threads: int | None = None) -> dict:
+    threads = threads or os.cpu_count() or 1
+    out = {}
+    for action in ("task", "joint"):
+        loop = BatchLoop(1, action, threads=1)
+        loop.run(n_ticks=1)  # compile / load the cached kernel
+        ctl, ctrl, final = _controlled(loop, reps)
+        bare = _bare(loop, ctrl, final, reps)
+        out[f"{action}_steps_per_s"] = ctl
+        out[f"bare_{action}_trajectory_steps_per_s"] = bare
+        out[f"{action}_ratio"] = ctl / bare
+        out[f"{action}_steps_per_s_all_cores"] = _all_cores(action, envs, threads)
+    out["bare_steps_per_s"] = out["bare_task_trajectory_steps_per_s"]
+    out["task_pinocchio_steps_per_s"] = _pinocchio()
+    out["all_cores"] = {"threads": threads, "num_envs": envs}
+    return out
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description="Substep-loop throughput vs bare MuJoCo (policy steps/s).")
+    ap.add_argument("--json", action="store_true", help="print one JSON object")
+    ap.add_argument("--reps", type=int, default=5, help="timing repetitions (best is kept)")
+    ap.add_argument("--envs", type=int, default=32, help="environments for the all-cores figure")
+    ap.add_argument("--threads", type=int, default=None, help="threads for the all-cores figure")
+    args = ap.parse_args(argv)
+    res = run(args.reps, args.envs, args.threads)
+    if args.json:
+        print(json.dumps(res))
+        return
+    tab = Table(title="policy steps/s (50 ticks at 2 kHz each), one core unless noted")
+    for col in ("path", "steps/s", "ratio to bare"):
+        tab.add_column(col)
+    tab.add_row("bare MuJoCo (rollout, task trajectory)", f"{res['bare_task_trajectory_steps_per_s']:.0f}", "1")
+    tab.add_row("task space, MuJoCo backend (compiled loop)", f"{res['task_steps_per_s']:.0f}", f"{res['task_ratio']:.2f}")
+    tab.add_row("bare MuJoCo (rollout, joint trajectory)", f"{res['bare_joint_trajectory_steps_per_s']:.0f}", "1")
+    tab.add_row("joint PD (compiled loop)", f"{res['joint_steps_per_s']:.0f}", f"{res['joint_ratio']:.2f}")
+    tab.add_row("task space, Pinocchio backend (Python per tick)", f"{res['task_pinocchio_steps_per_s']:.1f}",
+                f"{res['task_pinocchio_steps_per_s'] / res['bare_steps_per_s']:.3f}")
+    ac = res["all_cores"]
+    tab.add_row(f"task space, {ac['num_envs']} envs on {ac['threads']} threads", f"{res['task_steps_per_s_all_cores']:.0f}", "")
+    tab.add_row(f"joint PD, {ac['num_envs']} envs on {ac['threads']} threads", f"{res['joint_steps_per_s_all_cores']:.0f}", "")
+    Console().print(tab)
+
+
+if __name__ == "__main__":
+    main()
