@@ -1,38 +1,47 @@
-"""A short simulation demo: Cassie standing on the floor under joint PD (2 s at 2 kHz).
+"""A short simulation demo: Cassie on the floor under the paper's controllers with
+zero residuals and a standing reference (feet under the hips as in ``home``,
+F_ref = half the body weight per foot, φ = 1), until it falls or ``--seconds``.
 
-``python -m tsloco.demo [--seconds S] [--variant floor|hung|held]`` prints the pelvis
-height and the measured ground reaction forces. (Later issues replace the README's
-main command with a short training run.)
+``python -m tsloco.demo [--seconds S] [--action task|joint]`` prints the pelvis
+height every 0.25 s and how long Cassie stayed up (base height ≥ 0.6 m, the
+paper's termination). Without a policy nothing balances the robot: this is the
+baseline the learned residuals improve on.
 """
 
 from __future__ import annotations
 
 import argparse
 
-import numpy as np
 from tqdm import tqdm
 
-from tsloco.model import VARIANTS
-from tsloco.sim import CassieSim
+from tsloco.loop import ACTIONS, BatchLoop
+
+FALL_HEIGHT = 0.6
+
+
+def stand(action: str, seconds: float, verbose: bool = True) -> float:
+    """Seconds Cassie stays up (capped at ``seconds``)."""
+    loop = BatchLoop(1, action, "floor", threads=1)
+    d = loop.datas[0]
+    steps = int(round(seconds * 40))
+    for k in tqdm(range(steps), desc=f"{action} space, standing", unit="step", disable=not verbose):
+        loop.run(n_ticks=50)
+        t = (k + 1) / 40
+        if verbose and (k + 1) % 10 == 0:
+            tqdm.write(f"t={t:5.2f} s  pelvis x={d.qpos[0]:+.3f} z={d.qpos[2]:.3f} m")
+        if d.qpos[2] < FALL_HEIGHT or not loop.alive[0]:
+            return t
+    return seconds
 
 
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--seconds", type=float, default=2.0)
-    ap.add_argument("--variant", choices=VARIANTS, default="floor")
+    ap.add_argument("--seconds", type=float, default=3.0)
+    ap.add_argument("--action", choices=ACTIONS, default="task")
     args = ap.parse_args(argv)
-    sim = CassieSim(args.variant)
-    q0 = sim.m.key_qpos[0][sim.idx.motor_qpos]
-    kp = np.array([300, 300, 300, 300, 100] * 2, float)  # stiff joint PD around the home pose
-    kd = kp / 10
-    ticks = int(round(args.seconds / sim.dt))
-    for t in tqdm(range(ticks), desc="simulating", unit="tick", mininterval=0.5):
-        s = sim.state()
-        sim.step(kp * (q0 - s.motor_pos) - kd * s.motor_vel)
-        if (t + 1) % int(0.5 / sim.dt) == 0:
-            grf = sim.grf()
-            tqdm.write(f"t={(t + 1) * sim.dt:4.2f} s  pelvis z={sim.d.qpos[2]:.3f} m  "
-                       f"GRF z L={grf[0, 2]:6.1f} N R={grf[1, 2]:6.1f} N  (m g = {sim.robot_weight:.1f} N)")
+    up = stand(args.action, args.seconds)
+    verdict = "still standing" if up >= args.seconds else "fell (base height < 0.6 m)"
+    print(f"{args.action} space, zero residuals: {verdict} after {up:.3f} s")
 
 
 if __name__ == "__main__":

@@ -79,8 +79,33 @@ def dependent_map(A, B):
 
 
 @njit(cache=True)
+def inv3(A):
+    """Inverse of a 3 × 3 matrix by cofactors."""
+    c00 = A[1, 1] * A[2, 2] - A[1, 2] * A[2, 1]
+    c01 = A[1, 2] * A[2, 0] - A[1, 0] * A[2, 2]
+    c02 = A[1, 0] * A[2, 1] - A[1, 1] * A[2, 0]
+    det = A[0, 0] * c00 + A[0, 1] * c01 + A[0, 2] * c02
+    if det == 0.0:
+        raise ValueError("singular 3 x 3 matrix")
+    R = np.empty((3, 3))
+    R[0, 0], R[1, 0], R[2, 0] = c00 / det, c01 / det, c02 / det
+    R[0, 1] = (A[0, 2] * A[2, 1] - A[0, 1] * A[2, 2]) / det
+    R[0, 2] = (A[0, 1] * A[1, 2] - A[0, 2] * A[1, 1]) / det
+    R[1, 1] = (A[0, 0] * A[2, 2] - A[0, 2] * A[2, 0]) / det
+    R[1, 2] = (A[0, 2] * A[1, 0] - A[0, 0] * A[1, 2]) / det
+    R[2, 1] = (A[0, 1] * A[2, 0] - A[0, 0] * A[2, 1]) / det
+    R[2, 2] = (A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0]) / det
+    return R
+
+
+@njit(cache=True)
 def leg_operational_space(J, M, G):
     """Λ = (J M⁻¹ Jᵀ)⁻¹ and the gravity term Λ J M⁻¹ G of one leg (fixed-pelvis model)."""
+    if J.shape[0] == 3 and J.shape[1] == 3:
+        JMinv = matmul(J, inv3(M))
+        Lam = inv3(matmul(JMinv, J.T))
+        a = matmul(JMinv, G.reshape(-1, 1))  # J M⁻¹ G
+        return Lam, matmul(Lam, a)[:, 0]
     MinvJt = spd_solve(M, np.ascontiguousarray(J.T))
     Lam = spd_solve(matmul(J, MinvJt), np.eye(J.shape[0]))
     a = matmul(MinvJt, G.reshape(-1, 1), True)  # J M⁻¹ G
