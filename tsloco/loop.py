@@ -38,7 +38,8 @@ from tsloco.controllers.gains import Gains
 from tsloco.controllers.kernels import actuate, joint_pd_torque, orientation_torque, task_space_torque
 from tsloco.dynamics.mujoco_kernel import LegLayout, leg_task_dynamics
 from tsloco.model import SimVariant, build_model
-from tsloco.reference_table import F_REF, PHI, Q_MOTOR, X_REF, RefTable, interp_ref
+from tsloco.env.features import FREF, GRF, N_FEATURES, accumulate_features
+from tsloco.reference_table import BASE_VX, BASE_VZ, BASE_Z, F_REF, PHI, Q_MOTOR, X_REF, RefTable, interp_ref
 from tsloco.robot import RobotIndex
 
 ACTIONS = ("task", "joint")
@@ -58,6 +59,11 @@ _load_libmujoco()
 _mj_step1 = types.ExternalFunction("mj_step1", types.void(types.intp, types.intp))
 _mj_step2 = types.ExternalFunction("mj_step2", types.void(types.intp, types.intp))
 _mj_fullM = types.ExternalFunction("mj_fullM", types.void(types.intp, types.intp, types.intp))
+_mj_kinematics = types.ExternalFunction("mj_kinematics", types.void(types.intp, types.intp))
+# mj_objectVelocity(m, d, objtype, objid, res[6], flg_local)
+_mj_objectVelocity = types.ExternalFunction(
+    "mj_objectVelocity", types.void(types.intp, types.intp, types.intc, types.intc, types.intp, types.intc))
+_OBJ_SITE = int(mujoco.mjtObj.mjOBJ_SITE)
 
 
 @intrinsic
@@ -97,7 +103,8 @@ def controller_torque(task, q, qd, ref, residual, theta_ref, qpos, qvel, M, xpos
 
 
 # fields of mjData the kernel reads or writes, by address (stable: not in the arena)
-FIELDS = ("qpos", "qvel", "ctrl", "xpos", "xmat", "xanchor", "xaxis", "site_xpos", "subtree_com")
+FIELDS = ("qpos", "qvel", "ctrl", "xpos", "xmat", "xanchor", "xaxis", "site_xpos", "subtree_com",
+          "qacc", "site_xmat", "sensordata")
 
 
 @njit(parallel=True, cache=True)
@@ -105,7 +112,8 @@ def _run(n_ticks, m_ptr, d_ptr, f_ptr, dims, M_buf, task, residual, theta_ref, s
          table, speeds, dt, kp_sw, kd_sw, kp_st, kd_st, kp_o, kd_o, kp_j, kd_j,
          tau_max, omega_max, gear, act_id, speed_limit, buffers, heads, motor_q, motor_d,
          leg_dofs, dep_l, task_l, kind, jnt, body, sub, anc, subtree_mass, loop_body,
-         loop_anchor, foot_site, foot_body, pelvis, alive, log_tau, log_x, log_xtgt, log_on):
+         loop_anchor, foot_site, foot_body, pelvis, alive, log_tau, log_x, log_xtgt, log_on,
+         feat, swing_height, swing_vel_weight, grf_adr):
     nq, nv, nu, nbody, njnt, nsite = dims[0], dims[1], dims[2], dims[3], dims[4], dims[5]
     for e in prange(d_ptr.shape[0]):
         if not alive[e]:
@@ -119,7 +127,13 @@ def _run(n_ticks, m_ptr, d_ptr, f_ptr, dims, M_buf, task, residual, theta_ref, s
         xaxis = numba.carray(_as_ptr(f_ptr[e, 6]), (njnt, 3))
         site_xpos = numba.carray(_as_ptr(f_ptr[e, 7]), (nsite, 3))
         subtree_com = numba.carray(_as_ptr(f_ptr[e, 8]), (nbody, 3))
+        qacc = numba.carray(_as_ptr(f_ptr[e, 9]), (nv,))
+        site_xmat = numba.carray(_as_ptr(f_ptr[e, 10]), (nsite, 9))
+        sensordata = numba.carray(_as_ptr(f_ptr[e, 11]), (dims[6],))
         M = M_buf[e]
+        vel6 = np.empty(6)
+        site_vel = np.empty((2, 3))
+        feat[e] = 0.0
         q = np.empty(10)
         qd = np.empty(10)
         for t in range(n_ticks):
@@ -128,6 +142,14 @@ def _run(n_ticks, m_ptr, d_ptr, f_ptr, dims, M_buf, task, residual, theta_ref, s
                 q[i] = qpos[motor_q[i]]
                 qd[i] = qvel[motor_d[i]]
             ref = interp_ref(table, speeds, speed[e], phase[e])
+            for k in range(2):
+                _mj_objectVelocity(m_ptr, d_ptr[e], _OBJ_SITE, foot_site[k], vel6.ctypes.data, 0)
+                site_vel[k] = vel6[3:6]
+            accumulate_features(feat[e], qpos, qvel, qacc, site_xpos, site_xmat, site_vel, foot_site,
+                                ref[PHI], ref[BASE_Z], ref[BASE_VX], ref[BASE_VZ], swing_height,
+                                swing_vel_weight)
+            for c in range(6):
+                feat[e, FREF + c] += ref[F_REF][c]
             if task:
                 _mj_fullM(m_ptr, d_ptr[e], M.ctypes.data)
             tau, x, x_tgt = controller_torque(
@@ -144,6 +166,9 @@ def _run(n_ticks, m_ptr, d_ptr, f_ptr, dims, M_buf, task, residual, theta_ref, s
             if log_on:
                 log_tau[e, t] = applied
             _mj_step2(m_ptr, d_ptr[e])
+            for k in range(2):  # this step's GRF (world, on the foot) from the contact sensors
+                for c in range(3):
+                    feat[e, GRF + 3 * k + c] += sensordata[grf_adr[k] + c]
             phase[e] = (phase[e] + dt / period[e]) % 1.0
             ok = True
             for i in range(nv):
@@ -152,6 +177,7 @@ def _run(n_ticks, m_ptr, d_ptr, f_ptr, dims, M_buf, task, residual, theta_ref, s
             if not ok:
                 alive[e] = False
                 break
+        _mj_kinematics(m_ptr, d_ptr[e])  # positions (sites) consistent with the final qpos
 
 
 class BatchLoop:
@@ -182,7 +208,7 @@ class BatchLoop:
         self.dt = float(self.m.opt.timestep)
         self.threads = threads or numba.config.NUMBA_NUM_THREADS
         m = self.m
-        self.dims = np.array([m.nq, m.nv, m.nu, m.nbody, m.njnt, m.nsite], np.int64)
+        self.dims = np.array([m.nq, m.nv, m.nu, m.nbody, m.njnt, m.nsite, m.nsensordata], np.int64)
         self.d_ptr = np.array([d._address for d in self.datas], np.intp)
         self.f_ptr = np.array([[getattr(d, f).ctypes.data for f in FIELDS] for d in self.datas], np.intp)
         self.M_buf = np.zeros((n_envs, m.nv, m.nv))
@@ -193,6 +219,7 @@ class BatchLoop:
         self.period = np.full(n_envs, self.reference.period(0.0))
         self.alive = np.ones(n_envs, np.bool_)
         self.residual = np.zeros((n_envs, 10))
+        self.features = np.zeros((n_envs, N_FEATURES))
         for e in range(n_envs):
             self.reset(e)
 
@@ -210,8 +237,14 @@ class BatchLoop:
         self.period[e] = self.reference.period(speed)
         self.alive[e] = True
 
-    def run(self, residual: np.ndarray | None = None, n_ticks: int = 50, log: bool = False):
-        """Advance all live simulations; returns per-tick logs (tau, x, x_target) if ``log``."""
+    def run(self, residual: np.ndarray | None = None, n_ticks: int = 50, log: bool = False,
+            swing_height: float = 0.15, swing_vel_weight: bool = False):
+        """Advance all live simulations ``n_ticks`` with the residual held.
+
+        Afterwards ``self.features`` (N, N_FEATURES) holds the ticks' summed reward
+        features (:mod:`tsloco.env.features`), measured GRF sums included.
+        Returns per-tick logs (tau, x, x_target) if ``log``.
+        """
         if residual is not None:
             self.residual[:] = residual
         g, a = self.gains, self.act_cfg
@@ -228,7 +261,8 @@ class BatchLoop:
              self.idx.max_speed, self.idx.gear, self.idx.actuator.astype(np.int64), a.speed_limit,
              self.buffers, self.heads, self.idx.motor_qpos.astype(np.int64),
              self.idx.motor_dof.astype(np.int64), *self.layout.args(), self.alive,
-             log_tau, log_x, log_xt, log)
+             log_tau, log_x, log_xt, log, self.features, swing_height, swing_vel_weight,
+             self.idx.grf_sensor_adr.astype(np.int64))
         if log:
             return {"tau": log_tau, "x": log_x, "x_target": log_xt}
         return None

@@ -106,6 +106,21 @@ def _add_sole_sites(spec: mujoco.MjSpec) -> None:
                       size=[0.01, 0.01, 0.01], group=4)
 
 
+def _add_grf_sensors(spec: mujoco.MjSpec) -> None:
+    """A net contact-force sensor per foot (floor → foot, world frame): the GRF.
+
+    MuJoCo's ``contact`` sensor with ``reduce="netforce"`` sums the matched contacts
+    into one wrench in the global frame; it is computed with the constraint forces
+    (acceleration stage), so after each step it holds that step's GRF. Simulator
+    side only; tests compare it with a sum over ``mjData.contact``.
+    """
+    for side in SIDES:
+        spec.add_sensor(name=f"{side}-foot-grf", type=mujoco.mjtSensor.mjSENS_CONTACT,
+                        objtype=mujoco.mjtObj.mjOBJ_GEOM, objname="floor",
+                        reftype=mujoco.mjtObj.mjOBJ_BODY, refname=f"{side}-foot",
+                        intprm=[1 << int(mujoco.mjtConDataField.mjCONDATA_FORCE), 3, 1])  # force, netforce, 1 slot
+
+
 def _add_weld(spec: mujoco.MjSpec, variant: SimVariant) -> None:
     """Weld the pelvis to the world at ``variant.height`` (hung / held)."""
     pelvis = spec.body(PELVIS)
@@ -125,6 +140,7 @@ def build_spec(variant: SimVariant | str = "floor") -> mujoco.MjSpec:
     spec = cassie_spec()
     spec.option.jacobian = mujoco.mjtJacobian.mjJAC_DENSE  # efc_J as a dense (nefc × nv) array
     _add_sole_sites(spec)
+    _add_grf_sensors(spec)
     if variant.name != "floor":
         _add_weld(spec, variant)
     if variant.name == "hung":

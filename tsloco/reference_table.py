@@ -1,7 +1,8 @@
 """The reference as the 2 kHz kernel reads it: a (speed × phase × channel) grid.
 
 Channels: x_ref (6: left x, y, z, right x, y, z; m, heading frame, relative to the
-pelvis origin), F_ref (6, N, a GRF: +z up), φ (2), q_motor (10, rad). Bilinear
+pelvis origin), F_ref (6, N, a GRF: +z up), φ (2), q_motor (10, rad), the pelvis
+reference height, forward and vertical velocity (3: m, m/s). Bilinear
 interpolation, speed clamped to the grid, phase wrapping around [0, 1). The
 reference library (:mod:`tsloco.references`) owns the content; this module only
 lays it out for compiled code, and provides the standing reference used by tests
@@ -17,7 +18,8 @@ import numpy as np
 from numba import njit
 
 X_REF, F_REF, PHI, Q_MOTOR = slice(0, 6), slice(6, 12), slice(12, 14), slice(14, 24)
-N_CHANNELS = 24
+BASE_Z, BASE_VX, BASE_VZ = 24, 25, 26
+N_CHANNELS = 27
 
 
 @dataclass
@@ -26,6 +28,16 @@ class RefTable:
     periods: np.ndarray  # (S,) gait period per speed (s)
     table: np.ndarray  # (S, P, 24) on the uniform phase grid k / P
     name: str = "reference"
+
+    @property
+    def hash(self) -> str:
+        """Content hash (sha256 of the table, speeds and periods), first 16 hex digits."""
+        import hashlib
+
+        h = hashlib.sha256()
+        for a in (self.speeds, self.periods, self.table):
+            h.update(np.ascontiguousarray(a).tobytes())
+        return h.hexdigest()[:16]
 
     def __post_init__(self):
         self.speeds = np.ascontiguousarray(self.speeds, float)
@@ -38,6 +50,24 @@ class RefTable:
 
     def evaluate(self, speed: float, phase: float) -> np.ndarray:
         return interp_ref(self.table, self.speeds, float(speed), float(phase))
+
+    @classmethod
+    def from_library(cls, lib, n_phase: int = 200) -> "RefTable":
+        """Lay out a :mod:`tsloco.references` library on a uniform phase grid."""
+        speeds = np.asarray(lib.speeds, float)
+        phase = np.arange(n_phase) / n_phase
+        V, P = np.meshgrid(speeds, phase, indexing="ij")
+        ref = lib.evaluate(V, P)
+        table = np.zeros((len(speeds), n_phase, N_CHANNELS))
+        table[..., X_REF] = np.asarray(ref.x_ref).reshape(len(speeds), n_phase, 6)
+        table[..., F_REF] = np.asarray(ref.F_ref).reshape(len(speeds), n_phase, 6)
+        table[..., PHI] = np.asarray(ref.phi)
+        table[..., Q_MOTOR] = np.asarray(ref.q_motor)
+        table[..., BASE_Z] = np.asarray(ref.base_z)
+        table[..., BASE_VX] = np.asarray(ref.base_vx)
+        table[..., BASE_VZ] = np.asarray(ref.base_vz)
+        periods = np.array([lib.period(v) for v in speeds])
+        return cls(speeds, periods, table, name=f"library {getattr(lib, 'hash', '')}")
 
     def period(self, speed: float) -> float:
         return float(np.interp(speed, self.speeds, self.periods))
@@ -58,6 +88,7 @@ class RefTable:
         row[F_REF] = [0, 0, weight / 2, 0, 0, weight / 2]
         row[PHI] = 1.0
         row[Q_MOTOR] = s.motor_pos
+        row[BASE_Z] = d.qpos[2]
         return cls(np.zeros(1), np.array([period]), np.tile(row, (1, 2, 1)), name="standing")
 
 

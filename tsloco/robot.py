@@ -52,6 +52,7 @@ class RobotIndex:
     foot_site: np.ndarray
     foot_body: np.ndarray
     pelvis_body: int
+    grf_sensor_adr: np.ndarray  # sensordata address of each foot's net contact force (3)
     motor_names: tuple[str, ...] = field(default=())
 
     @classmethod
@@ -81,6 +82,7 @@ class RobotIndex:
             foot_site=np.array([m.site(n).id for n in FOOT_SITES]),
             foot_body=np.array([m.body(f"{s}-foot").id for s in SIDES]),
             pelvis_body=m.body(PELVIS).id,
+            grf_sensor_adr=np.array([m.sensor_adr[m.sensor(f"{s}-foot-grf").id] for s in SIDES]),
             motor_names=tuple(motors),
         )
 

@@ -55,6 +55,11 @@ class CassieSim:
         """Measured GRF per foot (2 × 3, world, on the robot). Contacts of the last step."""
         return measured_grf(self.m, self.d, self.idx)
 
+    def grf_sensor(self) -> np.ndarray:
+        """The same from the model's contact sensors (what the compiled loop reads)."""
+        a = self.idx.grf_sensor_adr
+        return np.stack([self.d.sensordata[i:i + 3] for i in a])
+
     def weld_force(self) -> np.ndarray:
         """World-frame force (3,) the pelvis weld applies to the robot (hung/held)."""
         e = self.weld_id

@@ -1,0 +1,38 @@
+# python -m tsloco.train [overrides]; groups: action, gains, reward, reference, ppo, sim.
+defaults:
+  - action: task
+  - gains: paper
+  - reward: paper
+  - reference: default
+  - ppo: paper
+  - sim: floor
+  - _self_
+
+seed: 0
+resume: null           # a run directory or a checkpoint (.pt): continue its iteration count
+
+env:
+  num_envs: 32         # parallel simulations (5000 samples / 32 = 157 steps each per iteration)
+  workers: null        # threads stepping them; null = all cores
+  episode_steps: 150   # 3.75 s at 40 Hz
+  speed_range: [0.0, 2.0]
+  fall_height: 0.6     # terminate when the base is below this (m)
+  init_base_vel_std: [0.1, 0.05, 0.05, 0.1, 0.1, 0.1]  # disturbance on the reference base velocity (vx vy vz wx wy wz)
+
+train:
+  iterations: 3        # a short default; the paper's curves need ~10^4 iterations (see README)
+  save_interval: 50
+  device: cpu
+  torch_threads: 1
+
+log:
+  tensorboard: true
+
+hydra:
+  run:
+    dir: outputs/runs/${now:%Y-%m-%d_%H-%M-%S}_${action.name}_s${seed}
+  sweep:
+    dir: outputs/multirun/${now:%Y-%m-%d_%H-%M-%S}
+    subdir: ${hydra.job.num}_${action.name}_s${seed}
+  job:
+    chdir: false

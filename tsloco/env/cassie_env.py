@@ -1,0 +1,184 @@
+"""Cassie as an rsl-rl ``VecEnv``: N simulations on the compiled 2 kHz loop.
+
+Paper, "RL problem": policy at 40 Hz (50 ticks of the controller per step),
+observation of 47 values, action of 10 values in [−1, 1] scaled to residuals,
+150-step episodes, termination when the base is below 0.6 m, commanded speed
+sampled per episode, randomized initial phase and base velocity.
+
+Observation order (47): v_cmd (1); base linear velocity (3, world) and angular
+velocity (3, pelvis frame); base quaternion w, x, y, z (4); motor positions (10)
+and velocities (10) in the motor order; shin and tarsus positions (4) and
+velocities (4), left then right; feet relative to the base in the heading frame
+(6, left then right); sin and cos of 2π·phase (2).
+
+Bad input: a non-finite action ends that episode (flag ``nan_action``, counter
+``stats["nan_actions"]``); a diverging simulation ends it too (``diverged``);
+training goes on.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import torch
+from rsl_rl.env import VecEnv
+from tensordict import TensorDict
+
+from tsloco.actuator import ActuatorConfig
+from tsloco.controllers.gains import Gains
+from tsloco.env import features as F
+from tsloco.env.init_state import InitialStates
+from tsloco.env.rewards import TERMS, RewardConfig, reward_terms, total_reward
+from tsloco.loop import ACTIONS, BatchLoop
+from tsloco.model import SimVariant
+from tsloco.reference_table import RefTable
+
+OBS_DIM, ACT_DIM, TICKS = 47, 10, 50
+OBS_LAYOUT = (("cmd_vx", 1), ("base_linvel", 3), ("base_angvel", 3), ("base_quat", 4), ("motor_pos", 10),
+              ("motor_vel", 10), ("passive_pos", 4), ("passive_vel", 4), ("feet_pos", 6), ("phase_sin_cos", 2))
+
+
+@dataclass
+class EnvConfig:
+    num_envs: int = 32
+    workers: int | None = None  # threads stepping the simulations; None = all cores
+    episode_steps: int = 150
+    speed_range: tuple = (0.0, 2.0)
+    fall_height: float = 0.6
+    init_base_vel_std: tuple = (0.1, 0.05, 0.05, 0.1, 0.1, 0.1)
+    action_scale: list = field(default_factory=lambda: [1.0] * ACT_DIM)
+
+    def __post_init__(self):
+        if int(self.num_envs) < 1:
+            raise ValueError(f"env.num_envs must be >= 1, got {self.num_envs}")
+        if self.workers is not None and int(self.workers) < 1:
+            raise ValueError(f"env.workers must be >= 1 (or null for all cores), got {self.workers}")
+        if int(self.episode_steps) < 1:
+            raise ValueError("env.episode_steps must be >= 1")
+        lo, hi = self.speed_range
+        if not (0.0 <= lo <= hi):
+            raise ValueError(f"env.speed_range must satisfy 0 <= low <= high, got {self.speed_range}")
+        scale = np.asarray(self.action_scale, float).reshape(-1)
+        if scale.size == 1:
+            scale = np.full(ACT_DIM, scale[0])
+        if scale.size != ACT_DIM or np.any(~np.isfinite(scale)) or np.any(scale < 0):
+            raise ValueError(f"action scale must be 1 or {ACT_DIM} non-negative numbers")
+        self.action_scale = scale
+
+
+class CassieVecEnv(VecEnv):
+    def __init__(self, action: str, reference: RefTable, cfg: EnvConfig | None = None,
+                 gains: Gains | None = None, reward: RewardConfig | None = None,
+                 sim: SimVariant | str = "floor", actuator: ActuatorConfig | None = None,
+                 seed: int = 0, device: str = "cpu"):
+        if action not in ACTIONS:
+            raise ValueError(f"unknown action space {action!r}; valid: {', '.join(ACTIONS)}")
+        self.action = action
+        self.cfg = cfg or EnvConfig()
+        self.reward_cfg = reward or RewardConfig()
+        self.num_envs, self.num_actions = int(self.cfg.num_envs), ACT_DIM
+        self.max_episode_length = int(self.cfg.episode_steps)
+        self.device = device
+        self.loop = BatchLoop(self.num_envs, action, sim, gains, actuator, reference, self.cfg.workers)
+        self.reference = reference
+        self.init = InitialStates(self.loop.m, reference, self.cfg.init_base_vel_std,
+                                  on_floor=self.loop.variant.name == "floor")
+        self.rng = np.random.default_rng(seed)
+        self.episode_length_buf = torch.zeros(self.num_envs, dtype=torch.long)
+        self.prev_action = np.zeros((self.num_envs, ACT_DIM))
+        self.last_terms: dict[str, np.ndarray] = {}
+        self.last_features = np.zeros((self.num_envs, F.N_FEATURES))
+        self.stats = dict(episodes=0, falls=0, nan_actions=0, diverged=0, timeouts=0)
+        idx = self.loop.idx
+        self._sel = (idx.motor_qpos, idx.motor_dof, idx.passive_qpos, idx.passive_dof, idx.foot_site)
+        for e in range(self.num_envs):
+            self._reset_env(e)
+        self._obs = self._observe()
+
+    # --- episodes --------------------------------------------------------------------
+    def _reset_env(self, e: int, speed: float | None = None, phase: float | None = None) -> None:
+        lo, hi = self.cfg.speed_range
+        speed = self.rng.uniform(lo, hi) if speed is None else float(speed)
+        phase = self.rng.uniform(0.0, 1.0) if phase is None else float(phase)
+        q, v = self.init.sample(speed, phase, self.rng)
+        self.loop.reset(e, q, v, speed=speed, phase=phase)
+        self.episode_length_buf[e] = 0
+        self.prev_action[e] = 0.0
+
+    def reset_all(self, speeds=None, phases=None) -> TensorDict:
+        for e in range(self.num_envs):
+            self._reset_env(e, None if speeds is None else speeds[e], None if phases is None else phases[e])
+        self._obs = self._observe()
+        return self.get_observations()
+
+    # --- observation -------------------------------------------------------------------
+    def observation_array(self) -> np.ndarray:
+        return self._obs.copy()
+
+    def _observe(self) -> np.ndarray:
+        mq, md, pq, pd, sites = self._sel
+        obs = np.empty((self.num_envs, OBS_DIM))
+        for e, d in enumerate(self.loop.datas):
+            q, v = d.qpos, d.qvel
+            w, x, y, z = q[3:7]
+            yaw = np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+            c, s = np.cos(yaw), np.sin(yaw)
+            rel = d.site_xpos[sites] - d.xpos[1]
+            feet = np.column_stack([c * rel[:, 0] + s * rel[:, 1], -s * rel[:, 0] + c * rel[:, 1], rel[:, 2]])
+            ph = 2.0 * np.pi * self.loop.phase[e]
+            obs[e] = np.concatenate([[self.loop.speed[e]], v[0:6], q[3:7], q[mq], v[md], q[pq], v[pd],
+                                     feet.ravel(), [np.sin(ph), np.cos(ph)]])
+        return obs
+
+    def get_observations(self) -> TensorDict:
+        t = torch.as_tensor(self._obs, dtype=torch.float32)
+        return TensorDict({"policy": t}, batch_size=[self.num_envs])
+
+    # --- step --------------------------------------------------------------------------
+    def step_numpy(self, actions: np.ndarray):
+        """One policy step on numpy arrays: (obs, reward, terminated, time_out, info)."""
+        a = np.array(actions, dtype=float).reshape(self.num_envs, ACT_DIM)
+        bad = ~np.all(np.isfinite(a), axis=1)
+        a[bad] = 0.0
+        a = np.clip(a, -1.0, 1.0)
+        rc = self.reward_cfg
+        self.loop.run(self.cfg.action_scale * a, TICKS, swing_height=rc.swing_height,
+                      swing_vel_weight=rc.swing_velocity_weight)
+        feat = self.loop.features.copy()
+        terms = reward_terms(feat, TICKS, a, self.prev_action, rc)
+        reward = total_reward(terms, rc)
+        self.prev_action = a
+        self.episode_length_buf += 1
+        z = np.array([d.qpos[2] for d in self.loop.datas])
+        diverged = ~self.loop.alive
+        fell = (z < self.cfg.fall_height) & ~diverged
+        terminated = fell | diverged | bad
+        time_out = (self.episode_length_buf.numpy() >= self.max_episode_length) & ~terminated
+        reward = np.where(diverged | bad, 0.0, reward)
+        vx = feat[:, F.VX] / TICKS
+        info = {"terms": terms, "features": feat, "speed_error": np.abs(vx - self.loop.speed),
+                "cmd_vx": self.loop.speed.copy(), "nan_action": bad, "diverged": diverged, "fell": fell}
+        done = terminated | time_out
+        self.stats["episodes"] += int(done.sum())
+        self.stats["falls"] += int(fell.sum())
+        self.stats["nan_actions"] += int(bad.sum())
+        self.stats["diverged"] += int(diverged.sum())
+        self.stats["timeouts"] += int(time_out.sum())
+        self.last_terms, self.last_features = terms, feat
+        for e in np.where(done)[0]:
+            self._reset_env(int(e))
+        self._obs = self._observe()
+        return self._obs.copy(), reward, terminated, time_out, info
+
+    def step(self, actions: torch.Tensor):
+        obs, reward, terminated, time_out, info = self.step_numpy(actions.detach().cpu().numpy())
+        log = {f"/reward/r_{k}": float(np.mean(v)) for k, v in info["terms"].items()}
+        log["/metrics/speed_error"] = float(np.mean(info["speed_error"]))
+        extras = {"time_outs": torch.as_tensor(time_out), "log": log}
+        dones = torch.as_tensor(terminated | time_out, dtype=torch.long)
+        return (TensorDict({"policy": torch.as_tensor(obs, dtype=torch.float32)}, batch_size=[self.num_envs]),
+                torch.as_tensor(reward, dtype=torch.float32), dones, extras)
+
+
+__all__ = ["CassieVecEnv", "EnvConfig", "OBS_DIM", "OBS_LAYOUT", "TERMS"]

@@ -1,0 +1,91 @@
+"""The paper's reward table from the per-tick features (paper: "Reward").
+
+R = Σ_term weight · r_term with every r_term = exp(−mean_t f) ∈ (0, 1] (T = 50 ticks);
+per foot r_foot = φ̄ r_foot-stance + (1 − φ̄) r_foot-swing with φ̄ the step's mean φ.
+
+| term              | f                                         |
+|-------------------|-------------------------------------------|
+| foot-stance       | foot_z² + ‖ẋ_foot‖                        |
+| foot-swing        | 40 (h − foot_z)²  (× ‖ẋ_foot‖ if enabled) |
+| base-xvel         | 3 |ẋ − ẋ_ref|                             |
+| base-zvel         | 3 |ż − ż_ref|                             |
+| base-zpos         | 3 |z − z_ref|                             |
+| base-orientation  | 50 (1 − |⟨q, q₀⟩|)                        |
+| base-straight     | 5 |y| + 3 |ẏ|                             |
+| foot-orientation  | 30 (1 − |⟨q_foot, q₀⟩|), mean of feet     |
+| base-linear-accel | ‖ẍ_base‖                                  |
+| base-angular-vel  | ‖ω_base‖                                  |
+| action-smooth     | 3 ‖a_i − a_(i−1)‖                         |
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from tsloco.env import features as F
+
+TERMS = ("lfoot", "rfoot", "base_xvel", "base_zvel", "base_zpos", "base_orientation", "base_straight",
+         "foot_orientation", "base_linear_accel", "base_angular_vel", "action_smooth")
+PAPER_WEIGHTS = dict(lfoot=0.1, rfoot=0.1, base_xvel=0.15, base_zvel=0.1, base_zpos=0.1,
+                     base_orientation=0.1, base_straight=0.15, foot_orientation=0.05,
+                     base_linear_accel=0.025, base_angular_vel=0.025, action_smooth=0.1)
+PAPER_SCALES = dict(foot_swing=40.0, base_xvel=3.0, base_zvel=3.0, base_zpos=3.0, base_orientation=50.0,
+                    base_straight_pos=5.0, base_straight_vel=3.0, foot_orientation=30.0, action_smooth=3.0)
+
+
+@dataclass
+class RewardConfig:
+    """``conf/reward/paper.yaml``: term weights, the table's scales, swing height."""
+
+    weights: dict = field(default_factory=lambda: dict(PAPER_WEIGHTS))
+    scales: dict = field(default_factory=lambda: dict(PAPER_SCALES))
+    swing_height: float = 0.15
+    swing_velocity_weight: bool = False
+
+    def __post_init__(self):
+        self.weights, self.scales = dict(self.weights), dict(self.scales)
+        bad = set(self.weights) - set(TERMS)
+        if bad:
+            raise ValueError(f"unknown reward terms {sorted(bad)}; valid: {', '.join(TERMS)}")
+        missing = set(TERMS) - set(self.weights)
+        if missing:
+            raise ValueError(f"reward.weights is missing {sorted(missing)}")
+        bad = set(self.scales) ^ set(PAPER_SCALES)
+        if bad:
+            raise ValueError(f"reward.scales must have exactly {', '.join(PAPER_SCALES)}")
+        if any(not np.isfinite(v) for v in list(self.weights.values()) + list(self.scales.values())):
+            raise ValueError("reward weights and scales must be finite")
+
+    @classmethod
+    def from_config(cls, cfg) -> "RewardConfig":
+        return cls(**dict(cfg))
+
+
+def reward_terms(feat: np.ndarray, n_ticks: int, action: np.ndarray, prev_action: np.ndarray,
+                 cfg: RewardConfig) -> dict[str, np.ndarray]:
+    """Unweighted r_<term> (N,) from summed features (N, N_FEATURES) and actions (N, 10)."""
+    f = feat / n_ticks
+    s = cfg.scales
+    phi = np.clip(f[:, F.PHI:F.PHI + 2], 0.0, 1.0)
+    stance = np.exp(-f[:, F.STANCE:F.STANCE + 2])
+    swing = np.exp(-s["foot_swing"] * f[:, F.SWING:F.SWING + 2])
+    foot = phi * stance + (1.0 - phi) * swing
+    return {
+        "lfoot": foot[:, 0],
+        "rfoot": foot[:, 1],
+        "base_xvel": np.exp(-s["base_xvel"] * f[:, F.DVX]),
+        "base_zvel": np.exp(-s["base_zvel"] * f[:, F.DVZ]),
+        "base_zpos": np.exp(-s["base_zpos"] * f[:, F.DZ]),
+        "base_orientation": np.exp(-s["base_orientation"] * f[:, F.ORIENT]),
+        "base_straight": np.exp(-(s["base_straight_pos"] * f[:, F.ABS_Y] + s["base_straight_vel"] * f[:, F.ABS_VY])),
+        "foot_orientation": np.exp(-s["foot_orientation"] * f[:, F.FOOT_ORIENT]),
+        "base_linear_accel": np.exp(-f[:, F.LIN_ACC]),
+        "base_angular_vel": np.exp(-f[:, F.ANG_VEL]),
+        "action_smooth": np.exp(-s["action_smooth"] * np.linalg.norm(action - prev_action, axis=1)),
+    }
+
+
+def total_reward(terms: dict[str, np.ndarray], cfg: RewardConfig) -> np.ndarray:
+    return sum(cfg.weights[k] * terms[k] for k in TERMS)

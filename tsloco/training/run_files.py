@@ -1,0 +1,76 @@
+"""Run-directory files: manifest.json and resolving ``resume=`` / ``checkpoint=`` paths."""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import subprocess
+import sys
+import time
+from importlib import metadata
+
+PACKAGES = ("tsloco", "mujoco", "mujoco-menagerie", "pin", "torch", "rsl-rl-lib", "hydra-core",
+            "rerun-sdk", "numpy", "numba", "pandas", "gymnasium")
+
+
+def git_sha() -> dict:
+    here = os.path.dirname(os.path.abspath(__file__))
+    try:
+        sha = subprocess.run(["git", "rev-parse", "HEAD"], cwd=here, capture_output=True, text=True,
+                             timeout=10).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain"], cwd=here, capture_output=True, text=True,
+                               timeout=10).stdout.strip() != ""
+        return {"git_sha": sha or "unknown", "git_dirty": dirty}
+    except (OSError, subprocess.SubprocessError):
+        return {"git_sha": "unknown", "git_dirty": None}
+
+
+def write_manifest(run_dir: str, reference_hash: str, extra: dict | None = None) -> str:
+    versions = {}
+    for p in PACKAGES:
+        try:
+            versions[p] = metadata.version(p)
+        except metadata.PackageNotFoundError:
+            versions[p] = None
+    man = {**git_sha(), "packages": versions, "python": sys.version.split()[0],
+           "reference_library_hash": reference_hash, "command": " ".join(sys.argv),
+           "host": platform.node(), "cpus": os.cpu_count(), "started": time.strftime("%Y-%m-%dT%H:%M:%S"),
+           **(extra or {})}
+    path = os.path.join(run_dir, "manifest.json")
+    tmp = path + ".tmp"
+    with open(tmp, "w") as f:
+        json.dump(man, f, indent=2)
+    os.replace(tmp, path)
+    return path
+
+
+class CheckpointError(FileNotFoundError):
+    pass
+
+
+def resolve_checkpoint(path: str) -> tuple[str, str]:
+    """(run_dir, checkpoint file) from a run directory or a .pt file; clear errors otherwise."""
+    path = os.path.abspath(os.path.expanduser(str(path)))
+    if os.path.isdir(path):
+        ckpt = os.path.join(path, "checkpoints", "latest.pt")
+        if not os.path.isfile(ckpt):
+            raise CheckpointError(f"{path} is not a tsloco run directory with checkpoints/latest.pt")
+        return path, ckpt
+    if not os.path.isfile(path):
+        raise CheckpointError(f"checkpoint {path} does not exist")
+    run_dir = os.path.dirname(os.path.dirname(path)) if os.path.basename(os.path.dirname(path)) == "checkpoints" \
+        else os.path.dirname(path)
+    return run_dir, path
+
+
+def load_checkpoint_dict(path: str) -> dict:
+    import torch
+
+    try:
+        d = torch.load(path, weights_only=False, map_location="cpu")
+    except Exception as exc:  # not a torch file
+        raise CheckpointError(f"{path} is not a checkpoint ({type(exc).__name__}: {exc})") from None
+    if not isinstance(d, dict) or "actor_state_dict" not in d:
+        raise CheckpointError(f"{path} is not an rsl-rl checkpoint (no actor_state_dict)")
+    return d

@@ -1,0 +1,122 @@
+"""From the Hydra configuration to validated parts: env, gains, reward, PPO config.
+
+Everything is checked here, before any run directory exists (``tsloco.train``
+composes and validates first), so bad values fail fast with a clear message.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from omegaconf import DictConfig, OmegaConf
+
+from tsloco.actuator import ActuatorConfig
+from tsloco.controllers.gains import Gains
+from tsloco.env.cassie_env import ACT_DIM, CassieVecEnv, EnvConfig
+from tsloco.env.rewards import RewardConfig
+from tsloco.loop import ACTIONS
+from tsloco.model import SimVariant
+
+
+class ConfigError(ValueError):
+    """An invalid configuration value (message names the key)."""
+
+
+def _plain(node):
+    return OmegaConf.to_container(node, resolve=True) if isinstance(node, DictConfig) else node
+
+
+def env_config(cfg) -> EnvConfig:
+    e = dict(_plain(cfg.env))
+    e["action_scale"] = _plain(cfg.action.scale)
+    return EnvConfig(**e)
+
+
+def sim_variant(cfg) -> tuple[SimVariant, ActuatorConfig]:
+    s = _plain(cfg.sim)
+    act = ActuatorConfig(**s.get("actuator", {}))
+    return SimVariant(s["name"], s.get("weld_height"), tuple(s.get("weld_solref", (0.001, 1.0)))), act
+
+
+def reference_table(cfg):
+    """The reference library named by ``cfg.reference``, laid out for the kernel."""
+    from tsloco.reference_table import RefTable
+
+    r = _plain(cfg.reference)
+    if r.get("name") == "standing":
+        from tsloco.model import robot_model
+
+        table = RefTable.standing(robot_model())
+        return table, table
+    from tsloco.references import load_library
+
+    lib = load_library(path=r.get("path"), phi_ramp=r.get("phi_ramp"), swing_height=r.get("swing_height"))
+    return RefTable.from_library(lib), lib
+
+
+def ppo_config(cfg, num_envs: int) -> dict:
+    """rsl-rl ``OnPolicyRunner`` train_cfg from ``cfg.ppo`` and ``cfg.action``."""
+    p = _plain(cfg.ppo)
+    samples = int(p["samples_per_iteration"])
+    if samples < 1:
+        raise ConfigError("ppo.samples_per_iteration must be >= 1")
+    steps = math.ceil(samples / num_envs)
+    batches = max(1, round(steps * num_envs / int(p["minibatch_size"])))
+    log_std = float(cfg.action.log_std)
+    for key in ("learning_rate", "clip", "max_grad_norm"):
+        if not float(p[key]) > 0:
+            raise ConfigError(f"ppo.{key} must be > 0, got {p[key]}")
+    if p["schedule"] not in ("fixed", "adaptive"):
+        raise ConfigError(f"ppo.schedule must be fixed or adaptive, got {p['schedule']!r}")
+    model = {"class_name": "MLPModel", "hidden_dims": list(p["hidden_dims"]), "activation": p["activation"],
+             "obs_normalization": bool(p["obs_normalization"])}
+    return {
+        "num_steps_per_env": steps,
+        "save_interval": int(cfg.train.save_interval),
+        "obs_groups": {"actor": ["policy"], "critic": ["policy"]},
+        "check_for_nan": True,
+        "logger": "tensorboard",
+        "algorithm": {"class_name": "PPO", "learning_rate": float(p["learning_rate"]),
+                      "num_learning_epochs": int(p["epochs"]), "num_mini_batches": int(batches),
+                      "clip_param": float(p["clip"]), "gamma": float(p["gamma"]), "lam": float(p["lam"]),
+                      "entropy_coef": float(p["entropy_coef"]), "value_loss_coef": float(p["value_loss_coef"]),
+                      "max_grad_norm": float(p["max_grad_norm"]), "schedule": p["schedule"],
+                      "desired_kl": float(p["desired_kl"])},
+        "actor": {**model, "distribution_cfg": {
+            "class_name": "tsloco.training.policy:TanhGaussianDistribution", "init_std": float(np.exp(log_std)),
+            "std_type": "log", "learn_std": False}},
+        "critic": dict(model),
+    }
+
+
+def validate(cfg) -> None:
+    """Raise :class:`ConfigError` for any invalid value (no side effects)."""
+    try:
+        if cfg.action.name not in ACTIONS:
+            raise ConfigError(f"action.name must be one of {', '.join(ACTIONS)}")
+        ec = env_config(cfg)
+        Gains.from_config(_plain(cfg.gains))
+        RewardConfig.from_config(_plain(cfg.reward))
+        sim_variant(cfg)
+        ppo_config(cfg, ec.num_envs)
+        if int(cfg.train.iterations) < 0:
+            raise ConfigError("train.iterations must be >= 0")
+        if int(cfg.train.save_interval) < 1:
+            raise ConfigError("train.save_interval must be >= 1")
+        if not math.isfinite(float(cfg.action.log_std)):
+            raise ConfigError("action.log_std must be finite")
+        if len(np.atleast_1d(_plain(cfg.action.scale))) not in (1, ACT_DIM):
+            raise ConfigError(f"action.scale must be a number or {ACT_DIM} numbers")
+    except ConfigError:
+        raise
+    except (ValueError, TypeError, KeyError) as exc:
+        raise ConfigError(str(exc)) from None
+
+
+def make_env(cfg, seed: int | None = None) -> CassieVecEnv:
+    table, _ = reference_table(cfg)
+    variant, act = sim_variant(cfg)
+    return CassieVecEnv(cfg.action.name, table, env_config(cfg), Gains.from_config(_plain(cfg.gains)),
+                        RewardConfig.from_config(_plain(cfg.reward)), variant, act,
+                        seed=int(cfg.seed if seed is None else seed))
