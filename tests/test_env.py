@@ -1,0 +1,156 @@
+"""The RL environment: observation layout, reward table against an independent
+per-tick computation, bad actions, the Gymnasium registration."""
+
+import mujoco
+import numpy as np
+import pytest
+
+from tsloco.controllers.task_space import TaskSpaceController
+from tsloco.dynamics import MujocoDynamics
+from tsloco.env.cassie_env import OBS_DIM, OBS_LAYOUT, CassieVecEnv, EnvConfig
+from tsloco.env.rewards import TERMS, RewardConfig
+from tsloco.model import robot_model
+from tsloco.reference_table import BASE_VX, BASE_VZ, BASE_Z, F_REF, PHI, X_REF, RefTable
+from tsloco.sim import CassieSim
+
+
+@pytest.fixture(scope="module")
+def standing():
+    return RefTable.standing(robot_model())
+
+
+def test_observation_layout_and_values_at_reset(standing):
+    env = CassieVecEnv("task", standing, EnvConfig(num_envs=4, workers=1, speed_range=(0.3, 1.7)), seed=1)
+    obs = env.observation_array()
+    assert obs.shape == (4, OBS_DIM) and sum(n for _, n in OBS_LAYOUT) == 47
+    o = {}
+    i = 0
+    for name, n in OBS_LAYOUT:
+        o[name] = obs[:, i:i + n]
+        i += n
+    assert np.all((o["cmd_vx"] >= 0.3) & (o["cmd_vx"] <= 1.7))
+    np.testing.assert_allclose(np.linalg.norm(o["base_quat"], axis=1), 1.0, atol=1e-9)
+    np.testing.assert_allclose(o["phase_sin_cos"][:, 0] ** 2 + o["phase_sin_cos"][:, 1] ** 2, 1.0)
+    feet = o["feet_pos"].reshape(4, 2, 3)
+    assert np.all(feet[:, :, 2] < -0.8) and np.all(feet[:, 0, 1] > 0) and np.all(feet[:, 1, 1] < 0)  # below, L left
+    for e, d in enumerate(env.loop.datas):
+        np.testing.assert_allclose(o["motor_pos"][e], d.qpos[env.loop.idx.motor_qpos])
+        np.testing.assert_allclose(o["passive_pos"][e], d.qpos[[15, 16, 29, 30]])
+        np.testing.assert_allclose(o["base_linvel"][e], d.qvel[0:3])
+        assert abs(d.site_xpos[env.loop.idx.foot_site, 2].min()) < 1e-6  # lower sole on the floor
+    # the base velocity is the reference's plus a disturbance (not all equal)
+    assert np.std(o["base_linvel"][:, 0]) > 0
+
+
+def _independent_step(env, action, standing):
+    """Replay one policy step with the Python controller and compute the reward
+    terms from MuJoCo quantities directly (Jacobian-based foot velocity, rotation
+    matrices → quaternions), independently of the compiled loop's features."""
+    lp = env.loop
+    m, d0 = lp.m, lp.datas[0]
+    sim = CassieSim("floor")
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    state = np.zeros(mujoco.mj_stateSize(m, spec))
+    mujoco.mj_getState(m, d0, state, spec)
+    mujoco.mj_setState(sim.m, sim.d, state, spec)
+    sim.d.qacc[:] = d0.qacc
+    sim.actuator.buffer[:] = lp.buffers[0]
+    sim.actuator.head = int(lp.heads[0])
+    phase, speed, period = float(lp.phase[0]), float(lp.speed[0]), float(lp.period[0])
+    dyn, ctl = MujocoDynamics(sim.m, sim.d), TaskSpaceController()
+    jac = np.zeros((3, m.nv))
+    f = {k: [] for k in ("st_l", "st_r", "sw_l", "sw_r", "phi_l", "phi_r", "dvx", "dvz", "dz", "ori", "y", "vy",
+                         "foot_ori", "acc", "w")}
+    for _ in range(50):
+        mujoco.mj_fwdPosition(sim.m, sim.d)
+        mujoco.mj_fwdVelocity(sim.m, sim.d)
+        row = standing.evaluate(speed, phase)
+        d = sim.d
+        for k, side in enumerate("lr"):
+            s = sim.idx.foot_site[k]
+            mujoco.mj_jacSite(sim.m, d, jac, None, s)
+            z, v = d.site_xpos[s, 2], np.linalg.norm(jac @ d.qvel)
+            f[f"st_{side}"].append(z ** 2 + v)
+            f[f"sw_{side}"].append((0.15 - z) ** 2)
+            f[f"phi_{side}"].append(row[PHI][k])
+        quats = []
+        for s in sim.idx.foot_site:
+            qq = np.zeros(4)
+            mujoco.mju_mat2Quat(qq, d.site_xmat[s])
+            quats.append(abs(qq[0]))
+        f["foot_ori"].append(1 - np.mean(quats))
+        f["dvx"].append(abs(d.qvel[0] - row[BASE_VX]))
+        f["dvz"].append(abs(d.qvel[2] - row[BASE_VZ]))
+        f["dz"].append(abs(d.qpos[2] - row[BASE_Z]))
+        f["ori"].append(1 - abs(d.qpos[3]))
+        f["y"].append(abs(d.qpos[1]))
+        f["vy"].append(abs(d.qvel[1]))
+        f["acc"].append(np.linalg.norm(d.qacc[:3]))
+        f["w"].append(np.linalg.norm(d.qvel[3:6]))
+        tau = ctl.torque(dyn.compute(), sim.state(), row[X_REF].reshape(2, 3) + action[:6].reshape(2, 3),
+                         row[F_REF].reshape(2, 3), row[PHI], ctl.gains.theta_ref() + action[6:])
+        sim.step(tau)
+        phase = (phase + sim.dt / period) % 1.0
+    mf = {k: np.mean(v) for k, v in f.items()}
+    foot = {side: mf[f"phi_{side}"] * np.exp(-mf[f"st_{side}"]) + (1 - mf[f"phi_{side}"]) * np.exp(-40 * mf[f"sw_{side}"])
+            for side in "lr"}
+    return {"lfoot": foot["l"], "rfoot": foot["r"], "base_xvel": np.exp(-3 * mf["dvx"]),
+            "base_zvel": np.exp(-3 * mf["dvz"]), "base_zpos": np.exp(-3 * mf["dz"]),
+            "base_orientation": np.exp(-50 * mf["ori"]), "base_straight": np.exp(-(5 * mf["y"] + 3 * mf["vy"])),
+            "foot_orientation": np.exp(-30 * mf["foot_ori"]), "base_linear_accel": np.exp(-mf["acc"]),
+            "base_angular_vel": np.exp(-mf["w"])}, sim
+
+
+def test_reward_terms_match_an_independent_computation(standing):
+    env = CassieVecEnv("task", standing, EnvConfig(num_envs=1, workers=1, speed_range=(0.0, 0.0)), seed=4)
+    rng = np.random.default_rng(0)
+    for k in range(3):
+        a = rng.uniform(-0.05, 0.05, 10)
+        prev = env.prev_action[0].copy()
+        expect, sim = _independent_step(env, a, standing)
+        _, reward, _, _, info = env.step_numpy(a[None])
+        np.testing.assert_allclose(env.loop.datas[0].qpos, sim.d.qpos, atol=1e-8)
+        for term, value in expect.items():
+            got = info["terms"][term][0]
+            assert 0 < got <= 1
+            assert got == pytest.approx(value, rel=1e-6, abs=1e-9), term
+        smooth = np.exp(-3 * np.linalg.norm(a - prev))
+        assert info["terms"]["action_smooth"][0] == pytest.approx(smooth)
+        w = RewardConfig().weights
+        assert reward[0] == pytest.approx(sum(w[t] * info["terms"][t][0] for t in TERMS))
+
+
+def test_nan_action_ends_the_episode_with_a_flag(standing):
+    env = CassieVecEnv("joint", standing, EnvConfig(num_envs=3, workers=1), seed=0)
+    a = np.zeros((3, 10))
+    a[1, 4] = np.nan
+    obs, reward, terminated, time_out, info = env.step_numpy(a)
+    assert terminated.tolist() == [False, True, False] and info["nan_action"].tolist() == [False, True, False]
+    assert env.stats["nan_actions"] == 1 and reward[1] == 0.0 and np.all(np.isfinite(obs))
+    assert int(env.episode_length_buf[1]) == 0  # reset for a new episode
+
+
+def test_timeout_after_the_horizon(standing):
+    env = CassieVecEnv("task", standing, EnvConfig(num_envs=1, workers=1, episode_steps=3, speed_range=(0, 0)))
+    outs = [env.step_numpy(np.zeros((1, 10))) for _ in range(3)]
+    assert [o[3][0] for o in outs] == [False, False, True]  # time_out on the 3rd step
+    assert not any(o[2][0] for o in outs)
+
+
+def test_gymnasium_registration():
+    import gymnasium as gym
+
+    env = gym.make("tsloco.env:tsloco/Cassie-v0", action="task", reference="standing")
+    obs, info = env.reset(seed=0, options={"speed": 0.0, "phase": 0.25})
+    assert obs.shape == (47,) and info["cmd_vx"] == 0.0
+    obs, r, term, trunc, info = env.step(np.zeros(10, np.float32))
+    assert 0 < r <= 1 and {f"r_{t}" for t in TERMS} <= set(info)
+
+
+def test_env_config_is_validated():
+    with pytest.raises(ValueError, match="num_envs"):
+        EnvConfig(num_envs=0)
+    with pytest.raises(ValueError, match="speed_range"):
+        EnvConfig(speed_range=(1.0, 0.5))
+    with pytest.raises(ValueError, match="action scale"):
+        EnvConfig(action_scale=[1.0, 2.0])
