@@ -113,7 +113,7 @@ def _run(n_ticks, m_ptr, d_ptr, f_ptr, dims, M_buf, task, residual, theta_ref, s
          tau_max, omega_max, gear, act_id, speed_limit, buffers, heads, motor_q, motor_d,
          leg_dofs, dep_l, task_l, kind, jnt, body, sub, anc, subtree_mass, loop_body,
          loop_anchor, foot_site, foot_body, pelvis, alive, log_tau, log_x, log_xtgt, log_on,
-         feat, swing_height, swing_vel_weight, grf_adr):
+         feat, swing_height, swing_vel_weight, grf_adr, log_qpos, log_qvel, log_grf, log_ref):
     nq, nv, nu, nbody, njnt, nsite = dims[0], dims[1], dims[2], dims[3], dims[4], dims[5]
     for e in prange(d_ptr.shape[0]):
         if not alive[e]:
@@ -160,6 +160,9 @@ def _run(n_ticks, m_ptr, d_ptr, f_ptr, dims, M_buf, task, residual, theta_ref, s
             if log_on:
                 log_x[e, t] = x.ravel()
                 log_xtgt[e, t] = x_tgt.ravel()
+                log_qpos[e, t] = qpos
+                log_qvel[e, t] = qvel
+                log_ref[e, t] = ref
             applied, heads[e] = actuate(tau, qd, tau_max, omega_max, buffers[e], heads[e], speed_limit)
             for i in range(10):
                 ctrl[act_id[i]] = applied[i] / gear[i]
@@ -169,6 +172,8 @@ def _run(n_ticks, m_ptr, d_ptr, f_ptr, dims, M_buf, task, residual, theta_ref, s
             for k in range(2):  # this step's GRF (world, on the foot) from the contact sensors
                 for c in range(3):
                     feat[e, GRF + 3 * k + c] += sensordata[grf_adr[k] + c]
+                    if log_on:
+                        log_grf[e, t, 3 * k + c] = sensordata[grf_adr[k] + c]
             phase[e] = (phase[e] + dt / period[e]) % 1.0
             ok = True
             for i in range(nv):
@@ -243,15 +248,22 @@ class BatchLoop:
 
         Afterwards ``self.features`` (N, N_FEATURES) holds the ticks' summed reward
         features (:mod:`tsloco.env.features`), measured GRF sums included.
-        Returns per-tick logs (tau, x, x_target) if ``log``.
+        With ``log`` returns per-tick arrays (N, n_ticks, ·): ``tau`` (applied motor
+        torques), ``x`` and ``x_target`` (feet, heading frame; task space only),
+        ``qpos``/``qvel`` and ``ref`` (the reference row, :mod:`tsloco.reference_table`
+        channels) at the start of each tick, and ``grf`` (the tick's measured GRF,
+        world frame, L xyz R xyz).
         """
         if residual is not None:
             self.residual[:] = residual
         g, a = self.gains, self.act_cfg
         T = n_ticks if log else 1
+        m = self.m
         log_tau = np.zeros((self.n, T, 10))
         log_x = np.zeros((self.n, T, 6))
         log_xt = np.zeros((self.n, T, 6))
+        log_q, log_v = np.zeros((self.n, T, m.nq)), np.zeros((self.n, T, m.nv))
+        log_grf, log_ref = np.zeros((self.n, T, 6)), np.zeros((self.n, T, self.reference.table.shape[2]))
         numba.set_num_threads(min(self.threads, numba.config.NUMBA_NUM_THREADS))
         ref = self.reference
         _run(n_ticks, self.m._address, self.d_ptr, self.f_ptr, self.dims, self.M_buf,
@@ -262,7 +274,8 @@ class BatchLoop:
              self.buffers, self.heads, self.idx.motor_qpos.astype(np.int64),
              self.idx.motor_dof.astype(np.int64), *self.layout.args(), self.alive,
              log_tau, log_x, log_xt, log, self.features, swing_height, swing_vel_weight,
-             self.idx.grf_sensor_adr.astype(np.int64))
+             self.idx.grf_sensor_adr.astype(np.int64), log_q, log_v, log_grf, log_ref)
         if log:
-            return {"tau": log_tau, "x": log_x, "x_target": log_xt}
+            return {"tau": log_tau, "x": log_x, "x_target": log_xt, "qpos": log_q, "qvel": log_v,
+                    "grf": log_grf, "ref": log_ref}
         return None

@@ -63,7 +63,7 @@ def _sweep_values(value: str) -> list[str]:
 def validate_overrides(argv: list[str]) -> None:
     """Compose every swept value's configuration and validate it (no directories made)."""
     from hydra import compose, initialize_config_dir
-    from hydra.errors import HydraException
+    from hydra.errors import HydraException, MissingConfigException
     from omegaconf.errors import OmegaConfBaseException
 
     from tsloco.training.setup import ConfigError, validate
@@ -80,6 +80,14 @@ def validate_overrides(argv: list[str]) -> None:
                 if cfg.resume:
                     continue  # the resumed run's own configuration is used
                 validate(cfg)
+            except MissingConfigException as exc:
+                opts = getattr(exc, "options", None)
+                name = getattr(exc, "missing_cfg_file", "") or ""
+                if opts and "/" in name:
+                    group, choice = name.rsplit("/", 1)
+                    raise SystemExit(f"error: unknown {group} {choice!r}; valid choices: "
+                                     f"{', '.join(sorted(opts))}") from None
+                raise SystemExit(f"error: {exc}") from None
             except (HydraException, OmegaConfBaseException) as exc:
                 raise SystemExit(f"error: {exc}") from None
             except ConfigError as exc:
