@@ -89,7 +89,7 @@ class CassieVecEnv(VecEnv):
         self.prev_action = np.zeros((self.num_envs, ACT_DIM))
         self.last_terms: dict[str, np.ndarray] = {}
         self.last_features = np.zeros((self.num_envs, F.N_FEATURES))
-        self.stats = dict(episodes=0, falls=0, nan_actions=0, diverged=0, timeouts=0)
+        self.stats = dict(episodes=0, terminated=0, falls=0, nan_actions=0, diverged=0, timeouts=0)
         idx = self.loop.idx
         self._sel = (idx.motor_qpos, idx.motor_dof, idx.passive_qpos, idx.passive_dof, idx.foot_site)
         for e in range(self.num_envs):
@@ -161,6 +161,7 @@ class CassieVecEnv(VecEnv):
                 "cmd_vx": self.loop.speed.copy(), "nan_action": bad, "diverged": diverged, "fell": fell}
         done = terminated | time_out
         self.stats["episodes"] += int(done.sum())
+        self.stats["terminated"] += int(terminated.sum())
         self.stats["falls"] += int(fell.sum())
         self.stats["nan_actions"] += int(bad.sum())
         self.stats["diverged"] += int(diverged.sum())

@@ -137,7 +137,8 @@ class TslocoRunner(OnPolicyRunner):
                        "mean_step_reward": float(np.mean(step_rewards)),
                        **{f"r_{k}": float(np.mean(v)) for k, v in terms.items()},
                        "episodes": ended,
-                       "fall_rate": (env.stats["falls"] - stats0["falls"]) / ended if ended else 0.0,
+                       # episodes ended by termination (fall, divergence, NaN action) ÷ episodes ended
+                       "fall_rate": (env.stats["terminated"] - stats0["terminated"]) / ended if ended else 0.0,
                        "mean_speed_error": float(np.mean(speed_err)),
                        "nan_actions": env.stats["nan_actions"] - stats0["nan_actions"],
                        "diverged": env.stats["diverged"] - stats0["diverged"],
