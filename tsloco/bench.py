@@ -90,6 +90,63 @@ def _pinocchio(seconds_steps: int = 4) -> float:
     return seconds_steps / (time.perf_counter() - t)
 
 
+def _python_loop_compiled_controller(steps: int = 10) -> float:
+    """The alternative to the whole-loop kernel: a Python loop per tick calling the same
+    compiled controller (``controller_torque``) between ``mj_step1`` and ``mj_step2``."""
+    from tsloco.controllers.gains import Gains
+    from tsloco.controllers.kernels import actuate
+    from tsloco.dynamics.mujoco_kernel import LegLayout
+    from tsloco.loop import controller_torque
+    from tsloco.reference_table import RefTable
+    from tsloco.sim import CassieSim
+
+    sim = CassieSim("floor")
+    m, d, idx, g = sim.m, sim.d, sim.idx, Gains()
+    lay = LegLayout.from_model(m).args()
+    row = RefTable.standing(m).evaluate(0.0, 0.0)
+    M = np.zeros((m.nv, m.nv))
+    res, theta = np.zeros(10), g.theta_ref()
+    buf, head = np.zeros((sim.actuator.cfg.delay_ticks + 1, 10)), 0
+
+    def tick():
+        nonlocal head
+        mujoco.mj_step1(m, d)
+        mujoco.mj_fullM(m, d, M)
+        q, qd = d.qpos[idx.motor_qpos], d.qvel[idx.motor_dof]
+        tau, _, _ = controller_torque(True, q, qd, row, res, theta, d.qpos, d.qvel, M, d.xpos, d.xmat,
+                                      d.xanchor, d.xaxis, d.site_xpos, d.subtree_com, g.kp_swing, g.kd_swing,
+                                      g.kp_stance, g.kd_stance, g.kp_orient, g.kd_orient, g.kp_joint10,
+                                      g.kd_joint10, *lay)
+        applied, head = actuate(tau, qd, idx.torque_limit, idx.max_speed, buf, head, True)
+        d.ctrl[idx.actuator] = applied / idx.gear
+        mujoco.mj_step2(m, d)
+
+    tick()
+    t = time.perf_counter()
+    for _ in range(steps * TICKS):
+        tick()
+    return steps / (time.perf_counter() - t)
+
+
+def _python_loop_numpy(steps: int = 4) -> float:
+    """Task space with the numpy MuJoCo backend (``MujocoDynamics``) per tick."""
+    from tsloco.controllers.task_space import TaskSpaceController
+    from tsloco.dynamics import MujocoDynamics
+    from tsloco.reference_table import F_REF, PHI, X_REF, RefTable
+    from tsloco.sim import CassieSim
+
+    sim = CassieSim("floor")
+    dyn, ctl = MujocoDynamics(sim.m, sim.d), TaskSpaceController()
+    ref = RefTable.standing(sim.m).evaluate(0.0, 0.0)
+    x_ref, F_ref, phi = ref[X_REF].reshape(2, 3), ref[F_REF].reshape(2, 3), ref[PHI]
+    ctl.torque(dyn.compute(), sim.state(), x_ref, F_ref, phi)
+    t = time.perf_counter()
+    for _ in range(steps * TICKS):
+        mujoco.mj_forward(sim.m, sim.d)
+        sim.step(ctl.torque(dyn.compute(), sim.state(), x_ref, F_ref, phi))
+    return steps / (time.perf_counter() - t)
+
+
 def _all_cores(action: str, n_envs: int, threads: int) -> float:
     loop = BatchLoop(n_envs, action, threads=threads)
     loop.run(n_ticks=TICKS)
@@ -115,6 +172,8 @@ def run(reps: int = 5, envs: int = 32, threads: int | None = None) -> dict:
         out[f"{action}_steps_per_s_all_cores"] = _all_cores(action, envs, threads)
     out["bare_steps_per_s"] = out["bare_task_trajectory_steps_per_s"]
     out["task_pinocchio_steps_per_s"] = _pinocchio()
+    out["task_python_loop_compiled_controller_steps_per_s"] = _python_loop_compiled_controller()
+    out["task_python_loop_numpy_steps_per_s"] = _python_loop_numpy()
     out["all_cores"] = {"threads": threads, "num_envs": envs}
     return out
 
@@ -137,8 +196,12 @@ def main(argv=None) -> None:
     tab.add_row("task space, MuJoCo backend (compiled loop)", f"{res['task_steps_per_s']:.0f}", f"{res['task_ratio']:.2f}")
     tab.add_row("bare MuJoCo (rollout, joint trajectory)", f"{res['bare_joint_trajectory_steps_per_s']:.0f}", "1")
     tab.add_row("joint PD (compiled loop)", f"{res['joint_steps_per_s']:.0f}", f"{res['joint_ratio']:.2f}")
-    tab.add_row("task space, Pinocchio backend (Python per tick)", f"{res['task_pinocchio_steps_per_s']:.1f}",
-                f"{res['task_pinocchio_steps_per_s'] / res['bare_steps_per_s']:.3f}")
+    bare = res["bare_steps_per_s"]
+    for key, label in (("task_python_loop_compiled_controller_steps_per_s",
+                        "task space, Python loop per tick + compiled controller"),
+                       ("task_python_loop_numpy_steps_per_s", "task space, Python loop per tick, numpy MuJoCo backend"),
+                       ("task_pinocchio_steps_per_s", "task space, Pinocchio backend (Python per tick)")):
+        tab.add_row(label, f"{res[key]:.1f}", f"{res[key] / bare:.3f}")
     ac = res["all_cores"]
     tab.add_row(f"task space, {ac['num_envs']} envs on {ac['threads']} threads", f"{res['task_steps_per_s_all_cores']:.0f}", "")
     tab.add_row(f"joint PD, {ac['num_envs']} envs on {ac['threads']} threads", f"{res['joint_steps_per_s_all_cores']:.0f}", "")
