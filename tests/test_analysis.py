@@ -1,0 +1,246 @@
+"""Analysis scripts (issue 7): coverage measure on known point sets, stance/tracking maths on
+synthetic tables, learning curves on synthetic metrics, and every script on tiny real inputs
+(``--samples 500``; two 2-iteration training runs)."""
+
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pandas as pd
+import pytest
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, ROOT)
+
+from analysis import grf, learning_curves, noise_coverage, reproduce, speed_tracking  # noqa: E402
+from analysis.common import find_runs  # noqa: E402
+
+TINY = ["env.num_envs=2", "env.workers=1", "ppo.samples_per_iteration=40", "ppo.minibatch_size=20",
+        "train.iterations=2", "reference=default"]
+
+
+# --- coverage measure ----------------------------------------------------------------------
+def test_occupied_area_counts_distinct_cells():
+    c = (np.arange(10) + 0.5) * 0.01  # centres of a 10 x 10 block of 1 cm cells
+    a, b = np.meshgrid(c, c)
+    assert noise_coverage.occupied_area(a, b) == pytest.approx(100e-4)
+    assert noise_coverage.occupied_area(np.repeat(a.ravel(), 3), np.repeat(b.ravel(), 3)) == pytest.approx(100e-4)
+    assert noise_coverage.occupied_area([0.001, 0.009], [0.002, 0.008]) == pytest.approx(1e-4)  # one cell
+    assert noise_coverage.occupied_area([0.005, -0.005], [0.005, 0.005]) == pytest.approx(2e-4)  # sign boundary
+    assert noise_coverage.occupied_area([0.005, 0.5], [0.005, np.nan]) == pytest.approx(1e-4)  # NaN ignored
+    assert noise_coverage.occupied_area(a, b, cell=0.05) == pytest.approx(4 * 0.05 ** 2)
+    rng = np.random.default_rng(0)
+    u = rng.uniform(0, 0.2, (2, 200000))  # a dense 20 cm square fills its 400 cells
+    assert noise_coverage.occupied_area(*u) == pytest.approx(0.04)
+    with pytest.raises(ValueError):
+        noise_coverage.occupied_area([0.0], [0.0, 1.0])
+
+
+def test_range_5_95_and_pelvis_tilt():
+    assert noise_coverage.range_5_95(np.linspace(0.0, 1.0, 100001)) == pytest.approx(0.9)
+    assert noise_coverage.range_5_95(np.full(10, 3.0)) == 0.0
+    s = np.sqrt(0.5)
+    q = np.array([[1, 0, 0, 0], [s, s, 0, 0], [s, 0, s, 0], [s, 0, 0, s], [0, 1, 0, 0]])
+    assert noise_coverage.pelvis_tilt_deg(q) == pytest.approx([0, 90, 90, 0, 180])
+
+
+def test_summarize_ratios_of_known_sets():
+    c = (np.arange(10) + 0.5) * 0.01
+    rows = []
+    for space, ls, k in (("task", -2.5, 10), ("joint", -1.5, 5)):  # a k x k block of cells each
+        a, b = (v.ravel() for v in np.meshgrid(c[:k], c[:k]))
+        for sc in noise_coverage.SCENARIOS:
+            for foot in "lr":
+                rows.append(pd.DataFrame({"space": space, "log_std": ls, "scenario": sc, "foot": foot, "x": a,
+                                          "y": a, "z": b, "tilt_deg": 0.0, "sample": np.arange(len(a))}))
+    df = pd.concat(rows, ignore_index=True)
+    variants = [noise_coverage.Variant("task", -2.5), noise_coverage.Variant("joint", -1.5)]
+    stats = {(v.key, sc): {} for v in variants for sc in noise_coverage.SCENARIOS}
+    s = noise_coverage.summarize(df, variants, stats, 0.01)
+    assert [p["area_xz_cm2"] for p in s["panels"]] == pytest.approx([100, 100, 25, 25])
+    r = s["ratios"]["task(-2.5)/joint(-1.5)"]
+    assert r["episode"]["area_xz_cm2"] == pytest.approx(4.0)
+    assert r["single_step"]["upright_area_xz_cm2"] == pytest.approx(4.0)
+
+
+# --- learning curves on synthetic metrics --------------------------------------------------
+def _synthetic_sweep(root, n=30):
+    for i, (space, seed, k) in enumerate([("task", 0, 8), ("task", 1, 10), ("joint", 0, 15), ("joint", 1, 40)]):
+        d = os.path.join(root, f"{i}_{space}_s{seed}")
+        os.makedirs(os.path.join(d, ".hydra"))
+        with open(os.path.join(d, ".hydra", "config.yaml"), "w") as f:
+            f.write(f"action:\n  name: {space}\nseed: {seed}\nenv:\n  episode_steps: 150\n")
+        it = np.arange(1, n + 1)
+        good = it >= k
+        if space == "task" and seed == 0:
+            good[k + 2] = False  # a relapse: the 5-iteration window starts after it
+        pd.DataFrame({"iteration": it, "samples": it * 5000, "wall_time_s": it * 36.0, "mean_reward": it + seed,
+                      "mean_episode_length": np.where(good, 150.0, np.nan if space == "joint" else 60.0),
+                      "fall_rate": np.where(good, 0.0, 0.6), "mean_speed_error": np.where(good, 0.1, 0.4)}
+                     ).to_csv(os.path.join(d, "metrics.csv"), index=False)
+    return root
+
+
+def test_first_held():
+    f = learning_curves.first_held
+    assert f([0, 1, 1, 0, 1, 1, 1], 3) == 4
+    assert f([1, 1], 3) is None
+    assert f([1], 1) == 0
+
+
+def test_learning_curves_on_synthetic_runs(tmp_path):
+    sweep = _synthetic_sweep(str(tmp_path / "sweep"))
+    res = learning_curves.main([sweep, "--out", str(tmp_path / "out")])
+    walk = pd.read_csv(tmp_path / "out" / "time_to_walk.csv")
+    runs = walk[walk.which != "seed mean"].set_index(["space", "seed"])
+    assert runs.loc[("task", 0), "iteration"] == 12  # good from 8, relapse at 11
+    assert runs.loc[("task", 1), "iteration"] == 10
+    assert runs.loc[("joint", 0), "iteration"] == 15 and runs.loc[("joint", 0), "hours"] == pytest.approx(0.15)
+    assert not runs.loc[("joint", 1), "walks_stably"] and pd.isna(runs.loc[("joint", 1), "iteration"])
+    mean = walk[walk.which == "seed mean"].set_index("space")
+    assert mean.loc["task", "iteration"] == 12 and mean.loc["task", "samples"] == 60000
+    assert not mean.loc["joint", "walks_stably"]  # seed 1 never walks within 30 iterations
+    curves = pd.read_csv(tmp_path / "out" / "learning_curves.csv")
+    assert len(curves) == 60 and set(curves.space) == {"task", "joint"}
+    task = curves[curves.space == "task"]
+    assert task["mean_reward_mean"].to_numpy() == pytest.approx(np.arange(1, 31) + 0.5)
+    assert task["mean_reward_std"].to_numpy() == pytest.approx(np.full(30, 0.5))
+    assert task["hours"].iloc[-1] == pytest.approx(0.3)
+    assert res["spaces"]["task"]["runs_walking"] == 2 and res["spaces"]["joint"]["runs_walking"] == 1
+    assert os.path.getsize(tmp_path / "out" / "learning_curves.png") > 10000
+
+
+def test_learning_curves_bad_inputs(tmp_path, capsys):
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(SystemExit):
+        learning_curves.main([str(tmp_path / "empty"), "--out", str(tmp_path / "o")])
+    assert "holds no training run" in capsys.readouterr().err
+    run = tmp_path / "run"
+    (run / ".hydra").mkdir(parents=True)
+    (run / ".hydra" / "config.yaml").write_text("action:\n  name: task\n")
+    (run / "metrics.csv").write_text("iteration,samples\n1,10\n")
+    with pytest.raises(SystemExit):
+        learning_curves.main([str(run), "--out", str(tmp_path / "o")])
+    assert "missing columns wall_time_s, mean_reward" in capsys.readouterr().err
+    r = subprocess.run([sys.executable, "analysis/learning_curves.py", str(tmp_path / "nope")], cwd=ROOT,
+                       capture_output=True, text=True)
+    assert r.returncode == 2 and "is not a directory" in r.stderr
+
+
+# --- stance and tracking maths on synthetic rollout tables ----------------------------------
+def _table(n=2000, dt=0.0005, yaw=0.0):
+    t = np.arange(n) * dt
+    phase = (np.arange(n) % 800) / 800.0  # 0.4 s cycles
+    phi_l = (phase < 0.5).astype(float)  # stance for the first half of each 0.4 s cycle
+    fref = np.where(phi_l > 0, 300 * np.sin(np.pi * phase / 0.5), 0.0)
+    d = {"episode": 0, "tick": np.arange(n), "t": t, "cmd_vx": 1.0, "phi_l": phi_l, "phi_r": 1.0 - phi_l,
+         "base_qw": np.cos(yaw / 2), "base_qx": 0.0, "base_qy": 0.0, "base_qz": np.sin(yaw / 2),
+         "base_vx": -np.sin(yaw) * 0.7 + np.cos(yaw) * 1.2, "base_vy": np.cos(yaw) * 0.7 + np.sin(yaw) * 1.2,
+         "terminated": False}
+    for f, ph in (("l", phi_l), ("r", 1 - phi_l)):
+        fz = fref if f == "l" else np.roll(fref, 400)
+        d.update({f"fref_{f}_z": fz, f"grf_{f}_z": 2 * fz, f"fref_{f}_x": 0.1 * fz,
+                  f"grf_{f}_x": np.cos(yaw) * 0.1 * fz, f"grf_{f}_y": np.sin(yaw) * 0.1 * fz})
+    return pd.DataFrame(d)
+
+
+def test_stance_profiles_and_similarity():
+    df = _table(yaw=0.6)
+    segs = grf.stance_segments(df.phi_l.to_numpy(), df.t.to_numpy(), settle=0.1)
+    assert segs == [(800, 1200)]  # the first starts before settle, the last runs to the table's end
+    sim = grf.similarity(grf.mean_profiles(grf.stance_profiles(df, settle=0.1, grid=40)))
+    both = sim[sim.foot == "both"].iloc[0]
+    assert both.pearson_z == pytest.approx(1.0) and both.pearson_x == pytest.approx(1.0, abs=1e-9)
+    assert both.peak_grf_z_N == pytest.approx(2 * both.peak_fref_z_N, rel=1e-3)
+    assert both.rms_z_N == pytest.approx(300 / np.sqrt(2), rel=0.02)  # rms of 300 sin over a half period
+    assert both.rms_x_N == pytest.approx(0.0, abs=1e-9)  # rotated into the heading frame
+
+
+def test_steady_speed_in_heading_frame():
+    df = _table(yaw=1.1)
+    eps = speed_tracking.steady_speeds(df, settle=0.5)
+    t = speed_tracking.per_speed(eps)
+    assert t.loc[0, "speed_mean"] == pytest.approx(1.2) and t.loc[0, "speed_std"] == pytest.approx(0, abs=1e-6)
+    assert t.loc[0, "abs_error"] == pytest.approx(0.2) and t.loc[0, "fell"] == 0
+    assert speed_tracking.tracking_error(t)["mean_abs_error_mps"] == pytest.approx(0.2)
+
+
+# --- real inputs ------------------------------------------------------------------------------
+def test_noise_coverage_500_samples(tmp_path):
+    out = tmp_path / "nc"
+    res = noise_coverage.main(["--samples", "500", "--num-envs", "16", "--workers", "1", "--init-states", "4",
+                               "--out", str(out)])
+    df = pd.read_parquet(out / "noise_samples.parquet")
+    assert {"space", "log_std", "scenario", "foot", "x", "y", "z"} <= set(df.columns)
+    assert len(df) == 3 * 2 * 2 * 500 and df[["x", "y", "z"]].notna().all().all()
+    assert set(zip(df.space.astype(str), df.log_std)) == {("task", -2.5), ("joint", -1.5), ("joint", -1.0)}
+    assert (df[df.foot == "l"].y > df[df.foot == "r"].y.to_numpy()).mean() > 0.9  # left foot on the left
+    doc = json.loads((out / "noise_coverage.json").read_text())
+    assert len(doc["panels"]) == 6 and set(doc["ratios"]) == {"task(-2.5)/joint(-1.5)", "task(-2.5)/joint(-1)"}
+    for p in doc["panels"]:
+        assert p["samples"] == 500 and p["area_xz_cm2"] > 0 and p["range_x_m"] > 0
+    single = [p for p in doc["panels"] if p["scenario"] == "single_step"]
+    assert all(0 < v < 0.05 for p in single for v in p["displacement_std_m"].values())
+    assert res["wall_time_s"] > 0 and len(pd.read_csv(out / "noise_coverage.csv")) == 12
+    assert os.path.getsize(out / "noise_coverage.png") > 50000
+
+
+def test_noise_coverage_bad_arguments(capsys):
+    with pytest.raises(SystemExit):
+        noise_coverage.main(["--samples", "0"])
+    assert "--samples must be >= 1" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        noise_coverage.main(["--variants", "torque:-1"])
+    assert "unknown action space 'torque'" in capsys.readouterr().err
+
+
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory):
+    """One 2-iteration run per action space, as a sweep directory."""
+    sweep = tmp_path_factory.mktemp("runs")
+    for i, space in enumerate(("task", "joint")):
+        r = subprocess.run([sys.executable, "-m", "tsloco.train", *TINY, f"action={space}",
+                            f"hydra.run.dir={sweep / f'{i}_{space}_s0'}"], cwd=ROOT, capture_output=True,
+                           text=True, timeout=300)
+        assert r.returncode == 0, r.stderr[-2000:]
+    return sweep
+
+
+SWEEP = ["--speeds", "0.5,1.5", "--seconds", "1", "--settle", "0.25"]
+
+
+def test_speed_tracking_and_grf_on_trained_runs(trained, tmp_path, capsys):
+    task, joint = find_runs([str(trained)])
+    args = ["--task", task, "--joint", joint, *SWEEP]
+    st = speed_tracking.main([*args, "--out", str(tmp_path / "st")])
+    table = pd.read_csv(tmp_path / "st" / "speed_tracking.csv")
+    assert len(table) == 4 and list(table.cmd_vx) == [0.5, 1.5, 0.5, 1.5]
+    assert set(st["spaces"]) == {"task", "joint"}
+    parquet = os.path.join(st["spaces"]["task"]["eval_dir"], "rollouts.parquet")
+    assert parquet.startswith(task) and os.path.isfile(parquet)
+    mtime = os.path.getmtime(parquet)
+    g = grf.main([*args, "--out", str(tmp_path / "grf")])  # reuses the sweep
+    assert os.path.getmtime(parquet) == mtime
+    sim = pd.read_csv(tmp_path / "grf" / "grf_similarity.csv")
+    assert {"space", "cmd_vx", "foot", "pearson_z", "rms_z_N", "pearson_x", "rms_x_N"} <= set(sim.columns)
+    assert set(g["spaces"]) == {"task", "joint"} and os.path.isfile(tmp_path / "grf" / "grf.png")
+    with pytest.raises(SystemExit):
+        speed_tracking.main(["--task", joint, "--joint", joint, *SWEEP, "--out", str(tmp_path / "x")])
+    assert "is a joint-space run" in capsys.readouterr().err
+
+
+def test_reproduce_on_trained_runs(trained, tmp_path, capsys):
+    res = reproduce.main([str(trained), "--noise-samples", "50", "--workers", "1", *SWEEP,
+                          "--out", str(tmp_path / "rep")])
+    md = (tmp_path / "rep" / "summary.md").read_text()
+    for part in ("Sample efficiency", "velocity tracking", "Ground reaction forces", "Exploration noise"):
+        assert part in md
+    for f in ("learning_curves/learning_curves.png", "speed_tracking/speed_tracking.png", "grf/grf.png",
+              "noise_coverage/noise_coverage.png"):
+        assert os.path.isfile(tmp_path / "rep" / f)
+    assert res["learning_curves"]["spaces"]["task"]["iterations"] == 2
+    with pytest.raises(SystemExit):
+        reproduce.main([])
+    assert "--quick" in capsys.readouterr().err
