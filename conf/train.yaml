@@ -27,6 +27,10 @@ train:
 
 log:
   tensorboard: true
+  rerun: true              # train.rrd in the run directory: every iteration's metrics (tsloco.viz.training)
+  rerun_rollout_every: 0   # every k iterations one evaluation episode in 3D in train.rrd; 0 = off
+  rerun_rollout_speed: 1.0 # its commanded speed (m/s); the episode lasts env.episode_steps steps
+  rerun_hz: 200            # 3D frames per second of those episodes
 
 hydra:
   run:

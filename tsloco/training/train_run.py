@@ -13,6 +13,7 @@ from omegaconf import DictConfig, OmegaConf
 from tsloco.training.run_files import load_checkpoint_dict, resolve_checkpoint, write_manifest
 from tsloco.training.runner import TslocoRunner
 from tsloco.training.setup import make_env, ppo_config, reference_table, validate
+from tsloco.viz.training import from_config as rerun_recorder  # train.rrd (issue 6)
 
 
 def seed_everything(seed: int) -> None:
@@ -36,10 +37,17 @@ def train(cfg: DictConfig) -> str:
     _, lib = reference_table(cfg)
     env = make_env(cfg)
     runner = TslocoRunner(env, ppo_config(cfg, env.num_envs), run_dir, device=cfg.train.device)
+    recorder = rerun_recorder(run_dir, cfg)
+    if recorder is not None:
+        runner.callbacks.append(recorder)
     if ckpt:
         runner.load(ckpt)
         print(f"resumed {ckpt} at iteration {runner.current_learning_iteration}")
     write_manifest(run_dir, getattr(lib, "hash", "unknown"), {"action": cfg.action.name, "seed": int(cfg.seed)})
     print(f"run directory: {run_dir}")
-    runner.learn(int(cfg.train.iterations))
+    try:
+        runner.learn(int(cfg.train.iterations))
+    finally:
+        if recorder is not None:
+            recorder.close()
     return run_dir

@@ -1,0 +1,74 @@
+"""The command line of :mod:`tsloco.eval` (Hydra, ``conf/eval.yaml``).
+
+Options are composed and checked before Hydra creates the eval directory, so a
+bad value, a missing checkpoint or a file that is not a checkpoint exits with a
+one-line message and nothing written.
+"""
+
+from __future__ import annotations
+
+import re
+import sys
+
+import hydra
+from omegaconf import DictConfig
+
+from tsloco.eval.api import EvalError, check, compose_eval, default_out_dir, evaluate
+
+
+def _cli_error(msg: str) -> None:
+    raise SystemExit(f"error: {msg}")
+
+
+def rewrite_argv(argv: list[str]) -> list[str]:
+    """Compose and check the options first (clear errors, no directories); then choose
+    the eval directory unless ``hydra.run.dir`` is given."""
+    from hydra.errors import HydraException, MissingConfigException
+    from omegaconf.errors import OmegaConfBaseException
+
+    from tsloco.training.run_files import CheckpointError
+
+    if any(a in ("-m", "--multirun") for a in argv):
+        _cli_error("tsloco.eval runs one evaluation; give several speeds=[...] instead of a multirun")
+    overrides = [a for a in argv if not a.startswith("-") and not a.startswith("hydra")]
+    try:
+        cfg = compose_eval(overrides)
+        check(cfg)
+        out = list(argv)
+        if not any(a.startswith("hydra.run.dir=") for a in argv):
+            path = default_out_dir(cfg)
+            out.append(f"hydra.run.dir={path}" if re.fullmatch(r"[\w/.\-]+", path) else f"hydra.run.dir='{path}'")
+        return out
+    except MissingConfigException as exc:
+        opts, name = getattr(exc, "options", None), getattr(exc, "missing_cfg_file", "") or ""
+        if opts and "/" in name:
+            group, choice = name.rsplit("/", 1)
+            _cli_error(f"unknown {group} {choice!r}; valid choices: {', '.join(sorted(opts))}")
+        _cli_error(str(exc))
+    except (HydraException, OmegaConfBaseException, CheckpointError, EvalError) as exc:
+        _cli_error(str(exc))
+
+
+@hydra.main(config_path="../../conf", config_name="eval", version_base=None)
+def _eval(cfg: DictConfig) -> None:
+    from hydra.core.hydra_config import HydraConfig
+
+    from tsloco.training.run_files import CheckpointError
+
+    out_dir = HydraConfig.get().runtime.output_dir
+    try:
+        df, out_dir = evaluate(cfg, out_dir)
+    except (CheckpointError, EvalError) as exc:
+        _cli_error(str(exc))
+    n_ep = df["episode"].nunique() if len(df) else 0
+    print(f"{len(df)} rows, {n_ep} episodes -> {out_dir}")
+
+
+def main() -> None:
+    argv = rewrite_argv(sys.argv[1:])
+    sys.argv = [sys.argv[0]] + argv
+    _eval()
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,226 @@
+"""Evaluation options, the configuration a rollout runs with, and :func:`run_eval` (issue 6).
+
+See :mod:`tsloco.eval` for what is written. For a checkpoint, the training run's
+``.hydra/config.yaml`` supplies action space, gains, reward, reference library and
+``env`` settings; the evaluation's own ``sim``, ``seed``, ``workers``, ``speeds`` /
+``seconds`` / ``episodes`` and ``init_noise`` replace the corresponding entries. With
+``policy=zero`` and no checkpoint, ``conf/eval.yaml``'s groups (the training
+defaults plus any overrides such as ``reference=standing``) are used.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+import warnings
+
+import numpy as np
+import pandas as pd
+from omegaconf import DictConfig, OmegaConf
+
+from tsloco.env.cassie_env import TICKS
+from tsloco.train import CONF_DIR
+
+POLICIES, RATES = ("checkpoint", "zero"), ("policy", "control")
+TICK_DT = 0.0005  # the MJCF's timestep (2 kHz); a policy step is TICKS ticks (40 Hz)
+
+
+class EvalError(ValueError):
+    """An invalid evaluation option (the message names it)."""
+
+
+def check(cfg) -> None:
+    """Raise :class:`EvalError` for invalid evaluation options (before any directory)."""
+    if cfg.policy not in POLICIES:
+        raise EvalError(f"policy must be one of {', '.join(POLICIES)}, got {cfg.policy!r}")
+    if cfg.rate not in RATES:
+        raise EvalError(f"rate must be one of {', '.join(RATES)}, got {cfg.rate!r}")
+    if cfg.policy == "checkpoint" and not cfg.checkpoint:
+        raise EvalError("give checkpoint=<run dir or .pt> (or policy=zero for the reference-following baseline)")
+    try:
+        speeds = [float(s) for s in (cfg.speeds if not isinstance(cfg.speeds, (int, float)) else [cfg.speeds])]
+    except (TypeError, ValueError):
+        raise EvalError(f"speeds must be a list of numbers, got {cfg.speeds!r}") from None
+    if not speeds or any(not (s >= 0.0) for s in speeds):
+        raise EvalError(f"speeds must be a non-empty list of speeds >= 0 (m/s), got {speeds}")
+    if not float(cfg.seconds) > 0:
+        raise EvalError(f"seconds must be > 0, got {cfg.seconds}")
+    if int(cfg.episodes) < 1:
+        raise EvalError(f"episodes must be >= 1, got {cfg.episodes}")
+    if cfg.phase is not None and not 0.0 <= float(cfg.phase) < 1.0:
+        raise EvalError(f"phase must be in [0, 1) or null (random), got {cfg.phase}")
+    if cfg.checkpoint:
+        from tsloco.training.run_files import load_checkpoint_dict, resolve_checkpoint
+
+        load_checkpoint_dict(resolve_checkpoint(cfg.checkpoint)[1])
+
+
+def default_out_dir(cfg) -> str:
+    """``<train run>/eval/<tag>`` for a checkpoint, ``outputs/eval/<time>_<policy>_<sim>`` otherwise."""
+    stamp = time.strftime("%Y-%m-%d_%H-%M-%S")
+    if not cfg.checkpoint:
+        return os.path.abspath(os.path.join("outputs", "eval", f"{stamp}_{cfg.policy}_{cfg.sim.name}"))
+    from tsloco.training.run_files import load_checkpoint_dict, resolve_checkpoint
+
+    run_dir, ckpt = resolve_checkpoint(cfg.checkpoint)
+    tag = cfg.tag or f"it{int(load_checkpoint_dict(ckpt).get('iter', 0))}_{cfg.policy}_{cfg.sim.name}_{stamp}"
+    return os.path.join(run_dir, "eval", str(tag))
+
+
+def compose_eval(overrides=()) -> DictConfig:
+    """``conf/eval.yaml`` composed with Hydra overrides (outside a running Hydra app too)."""
+    from hydra import compose, initialize_config_dir
+    from hydra.core.global_hydra import GlobalHydra
+
+    gh = GlobalHydra.instance()
+    saved = gh.hydra if gh.is_initialized() else None
+    gh.clear()
+    try:
+        with initialize_config_dir(config_dir=CONF_DIR, version_base=None):
+            return compose("eval", overrides=list(overrides))
+    finally:
+        if saved is not None:
+            gh.clear()
+            gh.initialize(saved)
+
+
+def _override(value) -> str:
+    if isinstance(value, (list, tuple)):
+        return "[" + ",".join(str(float(v)) for v in value) + "]"
+    return "null" if value is None else str(value)
+
+
+def run_eval(checkpoint=None, policy: str = "checkpoint", speeds=(0.5,), seconds: float = 2.0, episodes: int = 1,
+             sim: str = "floor", seed: int = 0, rate: str = "policy", out_dir: str | None = None,
+             rerun: bool = True, overrides=()):
+    """Evaluate and write the eval directory; returns ``(DataFrame, out_dir)``.
+
+    ``overrides``: further ``key=value`` strings for ``conf/eval.yaml`` (e.g.
+    ``"phase=0.0"``, ``"log.rerun_hz=2000"``, ``"reference=standing"``).
+    """
+    if checkpoint is not None and policy == "checkpoint" and not str(checkpoint):
+        raise EvalError("checkpoint is empty")
+    ov = [f"checkpoint={_override(None if checkpoint is None else os.path.abspath(str(checkpoint)))}",
+          f"policy={policy}", f"speeds={_override(list(speeds))}", f"seconds={float(seconds)}",
+          f"episodes={int(episodes)}", f"sim={sim}", f"seed={int(seed)}", f"rate={rate}",
+          f"log.rerun={str(bool(rerun)).lower()}", *overrides]
+    cfg = compose_eval(ov)
+    check(cfg)
+    return evaluate(cfg, out_dir or default_out_dir(cfg))
+
+
+
+
+# --- the rollout -----------------------------------------------------------------------------
+def run_config(cfg):
+    """(configuration to build the environment from, info dict) for evaluation ``cfg``.
+
+    Loads and checks the checkpoint (clear :class:`CheckpointError` otherwise).
+    """
+    from tsloco.training.run_files import CheckpointError, load_checkpoint_dict, resolve_checkpoint
+    from tsloco.training.setup import ConfigError, validate
+
+    info = {"checkpoint": None, "run_dir": None, "iteration": None, "checkpoint_dict": None}
+    if cfg.checkpoint:
+        run_dir, ckpt = resolve_checkpoint(cfg.checkpoint)
+        info.update(checkpoint=ckpt, run_dir=run_dir, checkpoint_dict=load_checkpoint_dict(ckpt))
+        info["iteration"] = int(info["checkpoint_dict"].get("iter", 0))
+        saved = os.path.join(run_dir, ".hydra", "config.yaml")
+        if not os.path.isfile(saved):
+            raise CheckpointError(f"{run_dir} has no .hydra/config.yaml: not a tsloco training run (its "
+                                  "configuration is needed to rebuild the action space, gains and references)")
+        base = OmegaConf.load(saved)
+    else:
+        base = OmegaConf.create(OmegaConf.to_container(cfg, resolve=True))
+    speeds = [float(v) for v in cfg.speeds]
+    steps = max(1, math.ceil(round(float(cfg.seconds) / (TICKS * TICK_DT), 6)))
+    base.sim = OmegaConf.create(OmegaConf.to_container(cfg.sim, resolve=True))
+    base.seed = int(cfg.seed)
+    base.env.num_envs = len(speeds) * int(cfg.episodes)
+    base.env.workers = cfg.workers
+    base.env.episode_steps = steps
+    if not cfg.init_noise:
+        base.env.init_base_vel_std = [0.0] * 6
+    try:
+        validate(base)
+    except ConfigError as exc:
+        raise EvalError(f"invalid configuration{' of ' + info['run_dir'] if info['run_dir'] else ''}: {exc}") from None
+    return base, {**info, "speeds": speeds, "steps": steps}
+
+
+def _summary(ep, df) -> dict:
+    rows = df[df["episode"] == ep.index]
+    return {"episode": ep.index, "cmd_vx": ep.cmd_vx, "steps": ep.steps, "seconds": ep.steps * TICKS * ep.dt,
+            "terminated": bool(ep.terminated[-1]), "mean_reward": float(np.mean(ep.reward)),
+            "mean_base_vx": float(rows["base_vx"].mean()),
+            "distance_x": float(rows["base_x"].iloc[-1] - rows["base_x"].iloc[0])}
+
+
+def evaluate(cfg: DictConfig, out_dir: str):
+    """Run the evaluation ``cfg`` (``conf/eval.yaml``) and write ``out_dir``; ``(DataFrame, out_dir)``."""
+    from tsloco.eval.rollout import Kinematics, action_names, episode_table, load_actor, policy_fn, rollout
+    from tsloco.training.run_files import git_sha
+    from tsloco.training.setup import make_env, ppo_config, reference_table
+
+    check(cfg)
+    base, info = run_config(cfg)
+    os.makedirs(out_dir, exist_ok=True)
+    table, lib = reference_table(base)
+    env = make_env(base)
+    if abs(env.loop.dt - TICK_DT) > 1e-12:
+        raise EvalError(f"the model's timestep is {env.loop.dt}, expected {TICK_DT}")
+    lo, hi = float(table.speeds.min()), float(table.speeds.max())
+    outside = [v for v in info["speeds"] if not lo <= v <= hi] if len(table.speeds) > 1 else []
+    if outside:
+        warnings.warn(f"speeds {outside} are outside the reference library's {lo}..{hi} m/s: its "
+                      "references are clamped to the nearest speed", stacklevel=2)
+    speeds = np.repeat(info["speeds"], int(cfg.episodes))
+    rng = np.random.default_rng(int(cfg.seed))
+    phases = rng.uniform(0.0, 1.0, len(speeds)) if cfg.phase is None else np.full(len(speeds), float(cfg.phase))
+    env.reset_all(speeds, phases)
+    if cfg.policy == "zero":
+        act = lambda obs: np.zeros((len(obs), env.num_actions))  # noqa: E731
+    else:
+        act = policy_fn(load_actor(ppo_config(base, env.num_envs), info["checkpoint_dict"]), bool(cfg.stochastic))
+    episodes = rollout(env, act, info["steps"], progress=bool(cfg.log.progress))
+    kin = Kinematics(env.loop.m)
+    df = pd.concat([episode_table(ep, kin, cfg.rate) for ep in episodes], ignore_index=True)
+    df.to_parquet(os.path.join(out_dir, "rollouts.parquet"), index=False)
+    rrd = None
+    if cfg.log.rerun:
+        from tsloco.viz.rollout import episode_blueprint, log_episode, open_recording
+
+        rrd = os.path.join(out_dir, "rollout.rrd")
+        prefixes = [f"episodes/{ep.index:02d}_v{ep.cmd_vx:.2f}" for ep in episodes]
+        rec = open_recording(rrd, "tsloco_eval", blueprint=episode_blueprint(prefixes))
+        names = action_names(env.action)
+        for ep, prefix in zip(episodes, prefixes):
+            log_episode(rec, env.loop.m, ep, prefix, float(cfg.log.rerun_hz), names, kinematics=kin,
+                        floor=env.loop.variant.name != "hung")
+        rec.flush()
+        rec.disconnect()
+    manifest = os.path.join(info["run_dir"] or "", "manifest.json")
+    trained_hash = None
+    if info["run_dir"] and os.path.isfile(manifest):
+        import json
+
+        with open(manifest) as f:
+            trained_hash = json.load(f).get("reference_library_hash")
+    ref_hash = getattr(lib, "hash", "unknown")
+    if trained_hash and trained_hash != ref_hash:
+        warnings.warn(f"the reference library changed since training ({trained_hash} -> {ref_hash})", stacklevel=2)
+    opts = {k: OmegaConf.to_container(cfg[k], resolve=True) if isinstance(cfg[k], DictConfig) else cfg[k]
+            for k in ("checkpoint", "policy", "speeds", "seconds", "episodes", "seed", "rate", "phase",
+                      "init_noise", "stochastic", "tag", "workers")}
+    opts["speeds"] = [float(v) for v in cfg.speeds]
+    opts["sim"] = str(cfg.sim.name)
+    doc = {"eval": opts, "checkpoint": info["checkpoint"], "run_dir": info["run_dir"],
+           "checkpoint_iteration": info["iteration"], "action": env.action,
+           "reference_library_hash": ref_hash, "trained_reference_library_hash": trained_hash,
+           "files": {"rollouts": "rollouts.parquet", "rerun": "rollout.rrd" if rrd else None},
+           "rows": len(df), "written": time.strftime("%Y-%m-%dT%H:%M:%S"), **git_sha(),
+           "episodes": [_summary(ep, df) for ep in episodes],
+           "config": OmegaConf.to_container(base, resolve=True)}
+    OmegaConf.save(OmegaConf.create(doc), os.path.join(out_dir, "eval.yaml"))
+    return df, out_dir

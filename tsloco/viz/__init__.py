@@ -1,0 +1,18 @@
+"""rerun (.rrd) logging: Cassie rollouts in 3D and training scalars (issue 6).
+
+One ``.rrd`` file per run, written through a ``rerun.FileSink`` (no viewer needed);
+open it with ``rerun <file>.rrd``. Modules:
+
+* :mod:`tsloco.viz.robot` — the robot's Menagerie meshes, per-frame body poses, the
+  heading frame → world conversion;
+* :mod:`tsloco.viz.rollout` — one episode in 3D (bodies, floor, feet / targets /
+  references, GRF and F_ref arrows) plus its time series, on the time lines
+  ``sim_time`` and ``step``;
+* :mod:`tsloco.viz.training` — ``train.rrd``: every iteration's metrics on the time
+  lines ``iteration`` and ``samples``, and every k iterations one 3D evaluation
+  episode under ``rollouts/it_<k>``.
+"""
+
+from tsloco.viz.rollout import log_episode, open_recording
+
+__all__ = ["log_episode", "open_recording"]
