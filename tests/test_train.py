@@ -57,6 +57,7 @@ def test_same_seed_gives_identical_first_iteration(tmp_path):
     (["env.num_envs=0"], "env.num_envs must be >= 1"),
     (["gains.kp_swing=[1,2]"], "kp_swing must have 3 entries"),
     (["ppo.schedule=sometimes"], "ppo.schedule must be fixed or adaptive"),
+    (["log.rerun_rollout_every=-1"], "log.rerun_rollout_every must be >= 0"),
 ])
 def test_bad_configuration_fails_before_any_run_directory(tmp_path, args, message):
     r = _train([*TINY, *args, f"hydra.run.dir={tmp_path / 'run'}"], tmp_path, check=False)

@@ -108,6 +108,11 @@ def validate(cfg) -> None:
             raise ConfigError("action.log_std must be finite")
         if len(np.atleast_1d(_plain(cfg.action.scale))) not in (1, ACT_DIM):
             raise ConfigError(f"action.scale must be a number or {ACT_DIM} numbers")
+        log = _plain(cfg.get("log")) or {}
+        if int(log.get("rerun_rollout_every", 0) or 0) < 0:
+            raise ConfigError("log.rerun_rollout_every must be >= 0 (0 = off)")
+        if float(log.get("rerun_hz", 200.0)) <= 0:
+            raise ConfigError("log.rerun_hz must be > 0")
     except ConfigError:
         raise
     except (ValueError, TypeError, KeyError) as exc:
