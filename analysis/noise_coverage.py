@@ -280,6 +280,8 @@ def plot(df: pd.DataFrame, variants, summary: dict, path: str, max_points: int =
             if sc == "episode":
                 el = p.get("mean_episode_length")
                 text += f"\nmean episode {el:.0f} steps" if el == el else "\nno episode ended yet"
+                text += (f"\npelvis tilt > {summary['upright_tilt_deg']:g}° in "
+                         f"{1 - p['upright_fraction']:.0%} of samples")
             ax.text(0.02, 0.98, text, transform=ax.transAxes, va="top", fontsize=8,
                     bbox=dict(facecolor="white", alpha=0.8, lw=0))
             ax.set(xlim=lims[h], ylim=lims[vert], xlabel=hl, ylabel=vl,

@@ -75,8 +75,11 @@ def plot(tables: dict, labels: dict, errors: dict, settle: float, path: str) -> 
     ax.plot([lo, hi], [lo, hi], "k--", lw=1, label="identity (perfect tracking)")
     for space, t in tables.items():
         c = SPACE_COLORS[space]
+        e = errors[space]
+        err = (f"mean |error| {e['mean_abs_error_mps']:.2f} m/s over {e['speeds_measured']}/{e['speeds']} speeds"
+               if e["speeds_measured"] else f"no speed lasted past {settle:g} s")
         ax.errorbar(t["cmd_vx"], t["speed_mean"], yerr=t["speed_std"], color=c, lw=1.5, capsize=3,
-                    label=f"{labels[space]}: mean |error| {errors[space]['mean_abs_error_mps']:.2f} m/s")
+                    label=f"{labels[space]}: {err}")
         fell = t["fell"] > 0
         ax.scatter(t.loc[~fell, "cmd_vx"], t.loc[~fell, "speed_mean"], color=c, zorder=3)
         ax.scatter(t.loc[fell, "cmd_vx"], t.loc[fell, "speed_mean"], facecolor="white", edgecolor=c, zorder=3,
