@@ -38,6 +38,17 @@ def fail(exc: Exception) -> None:
     raise SystemExit(2)
 
 
+def cli(parse_args, run, report, argv=None):
+    """Every script's ``main``: parse, run, print the report; bad input exits with ``error: …``."""
+    a = parse_args(argv)
+    try:
+        res = run(a)
+    except AnalysisError as exc:
+        fail(exc)
+    report(res)
+    return res
+
+
 # --- configuration --------------------------------------------------------------------
 def compose(overrides: list[str]):
     """The training configuration ``conf/train.yaml`` with Hydra overrides (no run dir)."""

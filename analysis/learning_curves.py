@@ -28,7 +28,7 @@ import pandas as pd
 
 if __package__ in (None, ""):
     sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-from analysis.common import (SPACE_COLORS, SPACES, AnalysisError, fail, find_runs, load_metrics,  # noqa: E402
+from analysis.common import (SPACE_COLORS, SPACES, AnalysisError, cli, find_runs, load_metrics,  # noqa: E402
                              out_dir, run_info, save_figure, write_json)
 
 CRITERIA_COLUMNS = ("fall_rate", "mean_episode_length", "mean_speed_error")
@@ -202,19 +202,17 @@ def run(a) -> dict:
     return result
 
 
-def main(argv=None) -> dict:
-    a = parse_args(argv)
-    try:
-        res = run(a)
-    except AnalysisError as exc:
-        fail(exc)
+def report(res: dict) -> None:
     for space, s in res["spaces"].items():
         walk = (f"walks stably at {s['samples_to_walk']:,.0f} samples / {s['hours_to_walk']:.2f} h"
                 if s["walks_stably"] else "does not walk stably yet")
         print(f"{space}: {s['runs']} runs, {s['iterations']} iterations, final return "
               f"{s['final_reward_mean']:.2f} ± {s['final_reward_std']:.2f}; {walk} "
               f"({s['runs_walking']}/{s['runs']} runs)")
-    return res
+
+
+def main(argv=None) -> dict:
+    return cli(parse_args, run, report, argv)
 
 
 if __name__ == "__main__":

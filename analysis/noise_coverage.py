@@ -42,7 +42,7 @@ from tqdm import tqdm
 
 if __package__ in (None, ""):
     sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-from analysis.common import AnalysisError, compose, fail, make_env, out_dir, save_figure, write_json  # noqa: E402
+from analysis.common import AnalysisError, cli, compose, make_env, out_dir, save_figure, write_json  # noqa: E402
 
 FEET = slice(39, 45)  # OBS_LAYOUT "feet_pos": L x y z, R x y z
 QUAT = slice(7, 11)  # OBS_LAYOUT "base_quat": w x y z
@@ -371,13 +371,7 @@ def print_summary(res: dict) -> None:
 
 
 def main(argv=None) -> dict:
-    a = parse_args(argv)
-    try:
-        res = run(a)
-    except AnalysisError as exc:
-        fail(exc)
-    print_summary(res)
-    return res
+    return cli(parse_args, run, print_summary, argv)
 
 
 if __name__ == "__main__":

@@ -26,7 +26,7 @@ import time
 if __package__ in (None, ""):
     sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 from analysis import grf, learning_curves, noise_coverage, speed_tracking  # noqa: E402
-from analysis.common import ROOT, SPACES, AnalysisError, fail, load_sweeps, out_dir  # noqa: E402
+from analysis.common import ROOT, SPACES, AnalysisError, cli, load_sweeps, out_dir  # noqa: E402
 
 QUICK = {"iterations": 2, "seeds": 2, "num_envs": 4, "samples_per_iteration": 200, "noise_samples": 1000,
          "speeds": "0:2:1", "seconds": 3.0, "settle": 1.0}
@@ -61,7 +61,7 @@ def _fmt(v, f=".2f") -> str:
 
 def summary_md(lc: dict, st: dict, gr: dict, nc: dict, a, out: str) -> str:
     rel = lambda p: os.path.relpath(p, out)  # noqa: E731
-    L = [f"# tsloco: the paper's four experiments\n", f"Written {time.strftime('%Y-%m-%d %H:%M')} by "
+    L = ["# tsloco: the paper's four experiments\n", f"Written {time.strftime('%Y-%m-%d %H:%M')} by "
          f"`analysis/reproduce.py {' '.join(a.argv)}`.\n"]
     L += ["## 1. Sample efficiency (learning curves)\n", f"![learning curves]({rel(lc['figure'])})\n",
           f"Mean ± std over seeds of the mean episode return vs samples and wall-clock hours. "
@@ -165,14 +165,12 @@ def run(a) -> dict:
             "speed_tracking": st, "grf": gr, "noise_coverage": nc}
 
 
-def main(argv=None) -> dict:
-    a = parse_args(argv)
-    try:
-        res = run(a)
-    except AnalysisError as exc:
-        fail(exc)
+def report(res: dict) -> None:
     print(f"summary: {res['summary']}")
-    return res
+
+
+def main(argv=None) -> dict:
+    return cli(parse_args, run, report, argv)
 
 
 if __name__ == "__main__":

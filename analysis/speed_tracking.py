@@ -26,7 +26,7 @@ import pandas as pd
 
 if __package__ in (None, ""):
     sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-from analysis.common import (SPACE_COLORS, SPACES, AnalysisError, check_sweep_args, fail,  # noqa: E402
+from analysis.common import (SPACE_COLORS, SPACES, AnalysisError, cli, check_sweep_args,  # noqa: E402
                              load_sweeps, out_dir, save_figure, sweep_args, to_heading, write_json)
 
 
@@ -128,16 +128,14 @@ def run(a, sweeps: dict | None = None) -> dict:
     return res
 
 
-def main(argv=None) -> dict:
-    a = parse_args(argv)
-    try:
-        res = run(a)
-    except AnalysisError as exc:
-        fail(exc)
+def report(res: dict) -> None:
     for s, e in res["spaces"].items():
         print(f"{s}: mean |achieved − commanded| = {e['mean_abs_error_mps']:.3f} m/s over {e['speeds_measured']}"
               f"/{e['speeds']} speeds; {e['speeds_with_fall']} speeds fell")
-    return res
+
+
+def main(argv=None) -> dict:
+    return cli(parse_args, run, report, argv)
 
 
 if __name__ == "__main__":

@@ -82,7 +82,7 @@ class Partition:
         def dof(name):
             return int(m.joint(name).dofadr[0])
 
-        ind, dep, spring, known, unknown, legs = list(range(6)), [], [], list(range(6)), [], []
+        ind, dep, spring, unknown = list(range(6)), [], [], []
         motors = []
         for side in ("left", "right"):
             rod = dof(f"{side}-achilles-rod")  # ball: wx (spin about the rod), wy, wz
