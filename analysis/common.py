@@ -22,6 +22,8 @@ import pandas as pd  # noqa: E402
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 if ROOT not in sys.path:  # `python analysis/<script>.py` from anywhere
     sys.path.insert(0, ROOT)
+from tsloco.robot import heading_yaw  # noqa: E402
+
 CONF_DIR = os.path.join(ROOT, "conf")
 FIGURES = os.path.join("outputs", "figures")
 SPACES = ("task", "joint")
@@ -194,14 +196,9 @@ def parse_floats(text: str, name: str) -> list[float]:
 
 
 # --- speed sweeps (shared by speed_tracking.py and grf.py) --------------------------------
-def yaw(qw, qx, qy, qz) -> np.ndarray:
-    """Heading angle (rad) of quaternions (w, x, y, z): the heading frame's rotation about z."""
-    return np.arctan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
-
-
 def to_heading(df: pd.DataFrame, xcol: str, ycol: str) -> tuple[np.ndarray, np.ndarray]:
     """World-frame columns (``xcol``, ``ycol``) of a rollout table rotated into the heading frame."""
-    psi = yaw(df["base_qw"], df["base_qx"], df["base_qy"], df["base_qz"]).to_numpy()
+    psi = heading_yaw(df[["base_qw", "base_qx", "base_qy", "base_qz"]].to_numpy())
     c, s = np.cos(psi), np.sin(psi)
     x, y = df[xcol].to_numpy(), df[ycol].to_numpy()
     return c * x + s * y, -s * x + c * y

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
+from numba import njit
 
 from tsloco.model import FOOT_SITES, PELVIS, SIDES
 
@@ -20,15 +21,26 @@ PASSIVE_JOINTS = ("shin", "tarsus")  # measured passive joints (encoders), per l
 SPRING_JOINTS = ("shin", "heel-spring")
 
 
-def _heading_rotation(quat: np.ndarray) -> np.ndarray:
-    """Rotation W<-H of the heading frame: the pelvis yaw only (conventions.md)."""
-    w, x, y, z = quat
-    yaw = np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+@njit(cache=True)
+def yaw_wxyz(w, x, y, z):
+    """Heading angle (rad) of quaternions w, x, y, z (scalars or equal-shape arrays)."""
+    return np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+
+
+def heading_yaw(quat) -> np.ndarray:
+    """Heading angle of quaternions (..., 4) in w, x, y, z order."""
+    q = np.asarray(quat, dtype=float)
+    return yaw_wxyz(q[..., 0], q[..., 1], q[..., 2], q[..., 3])
+
+
+def heading_rotation(quat) -> np.ndarray:
+    """Rotation W<-H of the heading frame, the pelvis yaw only (conventions.md):
+    (3, 3) for one quaternion, (..., 3, 3) for (..., 4)."""
+    yaw = heading_yaw(quat)
     c, s = np.cos(yaw), np.sin(yaw)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-
-
-heading_rotation = _heading_rotation
+    R = np.zeros(np.shape(yaw) + (3, 3))
+    R[..., 0, 0], R[..., 0, 1], R[..., 1, 0], R[..., 1, 1], R[..., 2, 2] = c, -s, s, c, 1.0
+    return R
 
 
 @dataclass(frozen=True)
@@ -109,13 +121,13 @@ class EstimatedState:
 
     @property
     def heading(self) -> np.ndarray:
-        return _heading_rotation(self.base_quat)
+        return heading_rotation(self.base_quat)
 
 
 def read_state(m: mujoco.MjModel, d: mujoco.MjData, idx: RobotIndex) -> EstimatedState:
     """Read the estimator's quantities from a simulation (kinematics must be current)."""
     quat = d.qpos[3:7].copy()
-    R_h = _heading_rotation(quat)
+    R_h = heading_rotation(quat)
     pelvis = d.xpos[idx.pelvis_body]
     foot_pos = (d.site_xpos[idx.foot_site] - pelvis) @ R_h
     foot_quat = np.empty((2, 4))

@@ -21,7 +21,7 @@ from numba import njit
 from tsloco.controllers.kernels import TASK_MOTORS, dependent_map, leg_operational_space, matmul
 from tsloco.dynamics.core import Partition
 from tsloco.dynamics.mujoco_backend import GRAVITY, loop_equalities
-from tsloco.robot import RobotIndex
+from tsloco.robot import RobotIndex, yaw_wxyz
 
 FREE_LIN, FREE_ROT, BALL, HINGE = 0, 1, 2, 3
 
@@ -100,7 +100,8 @@ class LegLayout:
 
 @njit(cache=True)
 def heading_from_quat(q):
-    yaw = np.arctan2(2.0 * (q[0] * q[3] + q[1] * q[2]), 1.0 - 2.0 * (q[2] * q[2] + q[3] * q[3]))
+    """Compiled :func:`tsloco.robot.heading_rotation` for one quaternion."""
+    yaw = yaw_wxyz(q[0], q[1], q[2], q[3])
     c, s = np.cos(yaw), np.sin(yaw)
     R = np.zeros((3, 3))
     R[0, 0], R[0, 1], R[1, 0], R[1, 1], R[2, 2] = c, -s, s, c, 1.0

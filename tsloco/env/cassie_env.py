@@ -33,6 +33,7 @@ from tsloco.env.rewards import TERMS, RewardConfig, reward_terms, total_reward
 from tsloco.loop import ACTIONS, BatchLoop
 from tsloco.model import SimVariant
 from tsloco.reference_table import RefTable
+from tsloco.robot import heading_rotation
 
 OBS_DIM, ACT_DIM, TICKS = 47, 10, 50
 OBS_LAYOUT = (("cmd_vx", 1), ("base_linvel", 3), ("base_angvel", 3), ("base_quat", 4), ("motor_pos", 10),
@@ -121,11 +122,7 @@ class CassieVecEnv(VecEnv):
         obs = np.empty((self.num_envs, OBS_DIM))
         for e, d in enumerate(self.loop.datas):
             q, v = d.qpos, d.qvel
-            w, x, y, z = q[3:7]
-            yaw = np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
-            c, s = np.cos(yaw), np.sin(yaw)
-            rel = d.site_xpos[sites] - d.xpos[1]
-            feet = np.column_stack([c * rel[:, 0] + s * rel[:, 1], -s * rel[:, 0] + c * rel[:, 1], rel[:, 2]])
+            feet = (d.site_xpos[sites] - d.xpos[1]) @ heading_rotation(q[3:7])
             ph = 2.0 * np.pi * self.loop.phase[e]
             obs[e] = np.concatenate([[self.loop.speed[e]], v[0:6], q[3:7], q[mq], v[md], q[pq], v[pd],
                                      feet.ravel(), [np.sin(ph), np.cos(ph)]])

@@ -16,6 +16,7 @@ import mujoco
 import numpy as np
 
 from tsloco.model import FOOT_SITES
+from tsloco.robot import heading_rotation
 
 VISUAL_GROUP = 2
 COLORS = {"left": (80, 120, 200, 255), "right": (200, 90, 80, 255), "": (150, 150, 155, 255)}
@@ -70,12 +71,7 @@ def visual_geoms(m: mujoco.MjModel) -> list[VisualGeom]:
 
 def heading_rotations(quat: np.ndarray) -> np.ndarray:
     """(K, 3, 3) rotations W←H (pelvis yaw only) from base quaternions (K, 4) w x y z."""
-    w, x, y, z = quat[:, 0], quat[:, 1], quat[:, 2], quat[:, 3]
-    yaw = np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
-    c, s = np.cos(yaw), np.sin(yaw)
-    R = np.zeros((len(quat), 3, 3))
-    R[:, 0, 0], R[:, 0, 1], R[:, 1, 0], R[:, 1, 1], R[:, 2, 2] = c, -s, s, c, 1.0
-    return R
+    return heading_rotation(np.atleast_2d(quat))
 
 
 def heading_to_world(base_pos: np.ndarray, base_quat: np.ndarray, x_h: np.ndarray) -> np.ndarray:
