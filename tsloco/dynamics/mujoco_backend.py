@@ -44,9 +44,12 @@ def loop_residual(m: mujoco.MjModel, d: mujoco.MjData, eqs: np.ndarray):
 
 
 def close_loops_mujoco(m: mujoco.MjModel, qpos: np.ndarray, unknown: np.ndarray,
-                       tol: float = 1e-12) -> np.ndarray:
-    """qpos with the loops closed exactly, moving only the ``unknown`` dofs."""
-    d = mujoco.MjData(m)
+                       tol: float = 1e-12, data: mujoco.MjData | None = None) -> np.ndarray:
+    """qpos with the loops closed exactly, moving only the ``unknown`` dofs.
+
+    ``data``: a scratch ``MjData`` to reuse (its state is overwritten).
+    """
+    d = mujoco.MjData(m) if data is None else data
     eqs = loop_equalities(m)
 
     def residual(q):

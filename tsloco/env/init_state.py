@@ -14,8 +14,7 @@ import mujoco
 import numpy as np
 
 from tsloco.dynamics.core import Partition
-from tsloco.dynamics.loops import close_loops
-from tsloco.dynamics.mujoco_backend import loop_equalities, loop_residual
+from tsloco.dynamics.mujoco_backend import close_loops_mujoco
 from tsloco.reference_table import BASE_VX, BASE_VZ, Q_MOTOR, RefTable
 from tsloco.robot import RobotIndex
 
@@ -26,31 +25,18 @@ class InitialStates:
         self.d = mujoco.MjData(m)
         self.idx = RobotIndex.from_model(m)
         self.part = Partition.from_model(m)
-        self.eqs = loop_equalities(m)
         self.vel_std = np.asarray(base_vel_std, float)
         if self.vel_std.shape != (6,) or np.any(self.vel_std < 0):
             raise ValueError("env.init_base_vel_std must be 6 non-negative numbers (vx vy vz wx wy wz)")
         self.on_floor = on_floor
         self.q_home = m.key_qpos[0].copy()
 
-    def _residual(self, q):
-        d = self.d
-        d.qpos[:] = q
-        mujoco.mj_kinematics(self.m, d)
-        mujoco.mj_comPos(self.m, d)
-        return loop_residual(self.m, d, self.eqs)
-
-    def _integrate(self, q, dv):
-        q = q.copy()
-        mujoco.mj_integratePos(self.m, q, dv, 1.0)
-        return q
-
     def sample(self, speed: float, phase: float, rng: np.random.Generator):
         """(qpos, qvel) for an episode starting at ``phase`` with command ``speed``."""
         row = self.ref.evaluate(speed, phase)
         q = self.q_home.copy()
         q[self.idx.motor_qpos] = row[Q_MOTOR]
-        q = close_loops(q, self.part.dep, self._residual, self._integrate, self.m.nv, tol=1e-10)
+        q = close_loops_mujoco(self.m, q, self.part.dep, tol=1e-10, data=self.d)
         if self.on_floor:
             d = self.d
             d.qpos[:] = q
