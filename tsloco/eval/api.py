@@ -167,7 +167,7 @@ def evaluate(cfg: DictConfig, out_dir: str):
     base, info = run_config(cfg)
     os.makedirs(out_dir, exist_ok=True)
     table, lib = reference_table(base)
-    env = make_env(base)
+    env = make_env(base, table=table)
     if abs(env.loop.dt - TICK_DT) > 1e-12:
         raise EvalError(f"the model's timestep is {env.loop.dt}, expected {TICK_DT}")
     lo, hi = float(table.speeds.min()), float(table.speeds.max())

@@ -119,8 +119,11 @@ def validate(cfg) -> None:
         raise ConfigError(str(exc)) from None
 
 
-def make_env(cfg, seed: int | None = None) -> CassieVecEnv:
-    table, _ = reference_table(cfg)
+def make_env(cfg, seed: int | None = None, table=None) -> CassieVecEnv:
+    """The training environment of ``cfg``; ``table`` (from :func:`reference_table`)
+    saves loading the reference library again when the caller already has it."""
+    if table is None:
+        table, _ = reference_table(cfg)
     variant, act = sim_variant(cfg)
     return CassieVecEnv(cfg.action.name, table, env_config(cfg), Gains.from_config(_plain(cfg.gains)),
                         RewardConfig.from_config(_plain(cfg.reward)), variant, act,

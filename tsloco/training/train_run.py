@@ -34,8 +34,8 @@ def train(cfg: DictConfig) -> str:
     validate(cfg)
     torch.set_num_threads(int(cfg.train.torch_threads))
     seed_everything(int(cfg.seed))
-    _, lib = reference_table(cfg)
-    env = make_env(cfg)
+    table, lib = reference_table(cfg)
+    env = make_env(cfg, table=table)
     runner = TslocoRunner(env, ppo_config(cfg, env.num_envs), run_dir, device=cfg.train.device)
     recorder = rerun_recorder(run_dir, cfg)
     if recorder is not None:
