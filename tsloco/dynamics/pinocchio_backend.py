@@ -141,10 +141,16 @@ class PinocchioDynamics:
     def compute(self, est: EstimatedState) -> ReducedDynamics:
         self.configuration(est)
         q, model, data = self.q, self.model, self.data
-        _, Jc_pin = self._loops(q)  # kinematics + Jacobians at the solved configuration
+        _, Jc_pin = self._loops(q)  # kinematics, frames and Jacobians at the solved configuration
         R = data.oMi[1].rotation
         T = self._T(R)
         Jc = Jc_pin @ T
+        J_feet = np.vstack([self._frame_jac(f) @ T for f in self.foot_frames])
+        J_pel = np.zeros((3, model.nv))
+        J_pel[:, :3] = np.eye(3)  # pelvis origin = free-joint origin: world linear velocity
+        R_h = heading_rotation(est.base_quat)
+        p_pel = data.oMi[1].translation.copy()
+        x = np.vstack([R_h.T @ (data.oMf[f].translation - p_pel) for f in self.foot_frames])
         # velocities: measured ones, the loop-dependent rest solved from Jc v = 0
         part = self.part
         v_mj = np.zeros(model.nv)
@@ -162,12 +168,5 @@ class PinocchioDynamics:
         M = T.T @ M @ T
         tau_passive = -self.damping * v_mj
         tau_passive[part.spring] -= self.stiffness * (self.q_mj[self.stiff_q] - self.spring_ref)
-        self._kinematics(q)
-        J_feet = np.vstack([self._frame_jac(f) @ T for f in self.foot_frames])
-        J_pel = np.zeros((3, model.nv))
-        J_pel[:, :3] = np.eye(3)  # pelvis origin = free-joint origin: world linear velocity
-        R_h = heading_rotation(est.base_quat)
-        p_pel = data.oMi[1].translation
-        x = np.vstack([R_h.T @ (data.oMf[f].translation - p_pel) for f in self.foot_frames])
         xd = np.vstack([R_h.T @ ((J_feet[3 * k:3 * k + 3] - J_pel) @ v_mj) for k in range(2)])
         return reduce(part, M, h, G, tau_passive, Jc, J_feet, J_pel, R_h, x, xd)
