@@ -23,11 +23,13 @@ def torque_speed_limit(tau: np.ndarray, omega: np.ndarray, tau_max: np.ndarray,
                        omega_max: np.ndarray) -> np.ndarray:
     """Clip ``tau`` to ±tlim(ω) with tlim = 2 τmax (1 − |ω|/ωmax), 0 ≤ tlim ≤ τmax.
 
-    (Written out for readers and tests; the simulation uses the compiled
-    :func:`tsloco.controllers.kernels.actuate`, which applies the same curve.)
+    The curve alone: the compiled :func:`tsloco.controllers.kernels.actuate` with no
+    delay (its ±τmax clip is inside ±tlim anyway).
     """
-    tlim = np.clip(2.0 * tau_max * (1.0 - np.abs(omega) / omega_max), 0.0, tau_max)
-    return np.clip(tau, -tlim, tlim)
+    tau = np.asarray(tau, float)
+    out, _ = actuate(tau, np.asarray(omega, float), np.asarray(tau_max, float),
+                     np.asarray(omega_max, float), np.zeros((1, tau.shape[0])), 0, True)
+    return out
 
 
 @dataclass
