@@ -17,6 +17,7 @@ env:
   episode_steps: 150   # 3.75 s at 40 Hz
   speed_range: [0.0, 2.0]
   fall_height: 0.6     # terminate when the base is below this (m)
+  max_tilt_deg: null   # also terminate when the pelvis tilts more than this (deg); null = the paper's height-only rule
   init_base_vel_std: [0.1, 0.05, 0.05, 0.1, 0.1, 0.1]  # disturbance on the reference base velocity (vx vy vz wx wy wz)
 
 train:

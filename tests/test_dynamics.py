@@ -80,7 +80,7 @@ def test_J_r_is_the_derivative_of_foot_positions_along_gamma(robot, rng):
     for _ in range(3):
         q, v = random_state(m, rng)
         d, dyn = _mj(m, q, v)
-        R_h, sites = dyn.R_heading, RobotIndex.from_model(m).foot_site
+        R_h, sites = dyn.R_frame, RobotIndex.from_model(m).foot_site
         eps = 1e-6
         J_fd = np.zeros_like(dyn.J_r)
         for i in range(dyn.partition.n):

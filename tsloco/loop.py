@@ -81,7 +81,7 @@ def _as_ptr(typingctx, addr):
 def controller_torque(task, q, qd, ref, residual, theta_ref, qpos, qvel, M, xpos, xmat, xanchor,
                       xaxis, site_xpos, subtree_com, kp_sw, kd_sw, kp_st, kd_st, kp_o, kd_o, kp_j,
                       kd_j, leg_dofs, dep_l, task_l, kind, jnt, body, sub, anc, subtree_mass,
-                      loop_body, loop_anchor, foot_site, foot_body, pelvis):
+                      loop_body, loop_anchor, foot_site, foot_body, pelvis, pelvis_frame):
     """Commanded motor torques (10,) of one tick, plus feet x and targets (2, 3).
 
     ``ref`` is the reference row at the current phase (x_ref, F_ref, φ, q_ref);
@@ -91,7 +91,7 @@ def controller_torque(task, q, qd, ref, residual, theta_ref, qpos, qvel, M, xpos
         J, Lam, grav, x, xd = leg_task_dynamics(
             qpos, qvel, M, xpos, xmat, xanchor, xaxis, site_xpos, subtree_com, leg_dofs, dep_l,
             task_l, kind, jnt, body, sub, anc, subtree_mass, loop_body, loop_anchor, foot_site,
-            foot_body, pelvis)
+            foot_body, pelvis, pelvis_frame)
         x_tgt = (ref[X_REF] + residual[0:6]).reshape(2, 3)
         F_ref = ref[F_REF].copy().reshape(2, 3)
         tau = task_space_torque(J, Lam, grav, x, xd, x_tgt, F_ref, ref[PHI].copy(),
@@ -112,7 +112,7 @@ def _run(n_ticks, m_ptr, d_ptr, f_ptr, dims, M_buf, task, residual, theta_ref, s
          table, speeds, dt, kp_sw, kd_sw, kp_st, kd_st, kp_o, kd_o, kp_j, kd_j,
          tau_max, omega_max, gear, act_id, speed_limit, buffers, heads, motor_q, motor_d,
          leg_dofs, dep_l, task_l, kind, jnt, body, sub, anc, subtree_mass, loop_body,
-         loop_anchor, foot_site, foot_body, pelvis, alive, log_tau, log_x, log_xtgt, log_on,
+         loop_anchor, foot_site, foot_body, pelvis, pelvis_frame, alive, log_tau, log_x, log_xtgt, log_on,
          feat, swing_height, swing_vel_weight, grf_adr, log_qpos, log_qvel, log_grf, log_ref):
     nq, nv, nu, nbody, njnt, nsite = dims[0], dims[1], dims[2], dims[3], dims[4], dims[5]
     for e in prange(d_ptr.shape[0]):
@@ -156,7 +156,7 @@ def _run(n_ticks, m_ptr, d_ptr, f_ptr, dims, M_buf, task, residual, theta_ref, s
                 task, q, qd, ref, residual[e], theta_ref, qpos, qvel, M, xpos, xmat, xanchor, xaxis,
                 site_xpos, subtree_com, kp_sw, kd_sw, kp_st, kd_st, kp_o, kd_o, kp_j, kd_j,
                 leg_dofs, dep_l, task_l, kind, jnt, body, sub, anc, subtree_mass, loop_body,
-                loop_anchor, foot_site, foot_body, pelvis)
+                loop_anchor, foot_site, foot_body, pelvis, pelvis_frame)
             if log_on:
                 log_x[e, t] = x.ravel()
                 log_xtgt[e, t] = x_tgt.ravel()
@@ -195,7 +195,8 @@ class BatchLoop:
 
     def __init__(self, n_envs: int, action: str = "task", variant: SimVariant | str = "floor",
                  gains: Gains | None = None, actuator: ActuatorConfig | None = None,
-                 reference: RefTable | None = None, threads: int | None = None):
+                 reference: RefTable | None = None, threads: int | None = None,
+                 frame: str = "heading"):
         if action not in ACTIONS:
             raise ValueError(f"unknown action space {action!r}; valid: {', '.join(ACTIONS)}")
         if n_envs < 1:
@@ -206,7 +207,8 @@ class BatchLoop:
         self.datas = [mujoco.MjData(self.m) for _ in range(n_envs)]
         self.n = n_envs
         self.idx = RobotIndex.from_model(self.m)
-        self.layout = LegLayout.from_model(self.m)
+        self.frame = frame
+        self.layout = LegLayout.from_model(self.m, frame)
         self.gains = gains or Gains()
         self.act_cfg = actuator or ActuatorConfig()
         self.reference = reference or RefTable.standing(self.m)
@@ -249,7 +251,7 @@ class BatchLoop:
         Afterwards ``self.features`` (N, N_FEATURES) holds the ticks' summed reward
         features (:mod:`tsloco.env.features`), measured GRF sums included.
         With ``log`` returns per-tick arrays (N, n_ticks, ·): ``tau`` (applied motor
-        torques), ``x`` and ``x_target`` (feet, heading frame; task space only),
+        torques), ``x`` and ``x_target`` (feet in the task-space frame; task space only),
         ``qpos``/``qvel`` and ``ref`` (the reference row, :mod:`tsloco.reference_table`
         channels) at the start of each tick, and ``grf`` (the tick's measured GRF,
         world frame, L xyz R xyz).

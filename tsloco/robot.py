@@ -43,6 +43,38 @@ def heading_rotation(quat) -> np.ndarray:
     return R
 
 
+# Frames of the task-space controller (conventions.md, "Frames and points"): "heading"
+# rotates from the world by the pelvis yaw only; "pelvis" is the pelvis body's own frame,
+# where x = FK(q) of the joint coordinates lives and the stance impedance also resists
+# pelvis pitch and roll.
+TASK_FRAMES = ("heading", "pelvis")
+
+
+def check_frame(frame: str) -> str:
+    if frame not in TASK_FRAMES:
+        raise ValueError(f"unknown task-space frame {frame!r}; valid: {', '.join(TASK_FRAMES)}")
+    return frame
+
+
+def task_frame_rotation(quat, frame: str = "heading") -> np.ndarray:
+    """Rotation W<-F (3, 3) of the task-space frame F of one pelvis quaternion (w, x, y, z)."""
+    if check_frame(frame) == "heading":
+        return heading_rotation(quat)
+    R = np.empty(9)
+    mujoco.mju_quat2Mat(R, np.asarray(quat, dtype=float))
+    return R.reshape(3, 3)
+
+
+def task_frame_velocity(R: np.ndarray, v_rel: np.ndarray, dp: np.ndarray, w_world: np.ndarray,
+                        frame: str) -> np.ndarray:
+    """ẋ in frame F of a point at ``dp`` (world) from the pelvis origin moving with world velocity
+    ``v_rel`` relative to it. Pelvis frame: x = Rᵀ dp, so ẋ = Rᵀ (v_rel − ω × dp); heading
+    frame: Rᵀ v_rel (the heading's own yaw rate is not differentiated)."""
+    if check_frame(frame) == "pelvis":
+        v_rel = v_rel - np.cross(w_world, dp)
+    return R.T @ v_rel
+
+
 @dataclass(frozen=True)
 class RobotIndex:
     """qpos / dof / actuator indices by name, resolved from a compiled model.

@@ -4,3 +4,4 @@
 name: joint
 scale: 1.0
 log_std: -1.5
+frame: heading    # unused by joint PD (the task-space controller's frame; see task.yaml)

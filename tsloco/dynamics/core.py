@@ -120,9 +120,10 @@ class ReducedDynamics:
     """Independent-coordinate dynamics of Cassie at one estimated state.
 
     Shapes (n = 18): Gamma (nv × n), M_r (n × n), G_r, h_r (n), J_r, J_w (6 × n,
-    left foot rows 0–2, right 3–5, heading frame), x, xd (2 × 3: feet relative to the
-    pelvis origin, heading frame), Lambda (2 × 3 × 3), gravity_x (2 × 3: Λ J M⁻¹ G per
-    leg, fixed-pelvis leg on its task joints), R_heading (3 × 3, W <- H).
+    left foot rows 0–2, right 3–5), x, xd (2 × 3: feet relative to the pelvis origin),
+    Lambda (2 × 3 × 3), gravity_x (2 × 3: Λ J M⁻¹ G per leg, fixed-pelvis leg on its task
+    joints), R_frame (3 × 3, W <- F). Task-space quantities are in the frame F the backend
+    was asked for (``tsloco.robot.TASK_FRAMES``: heading by default, or pelvis).
     """
 
     Gamma: np.ndarray
@@ -135,7 +136,7 @@ class ReducedDynamics:
     xd: np.ndarray
     Lambda: np.ndarray
     gravity_x: np.ndarray
-    R_heading: np.ndarray
+    R_frame: np.ndarray
     partition: Partition
 
     def leg_jacobian(self, leg: int) -> np.ndarray:
@@ -143,7 +144,7 @@ class ReducedDynamics:
         return self.J_r[3 * leg:3 * leg + 3][:, self.partition.task_cols[leg]]
 
 
-def reduce(part: Partition, M, h, G, tau_passive, Jc, J_feet, J_pelvis, R_heading,
+def reduce(part: Partition, M, h, G, tau_passive, Jc, J_feet, J_pelvis, R_frame,
            x, xd) -> ReducedDynamics:
     """Project full-coordinate quantities (MuJoCo velocity convention) to independent ones.
 
@@ -155,7 +156,7 @@ def reduce(part: Partition, M, h, G, tau_passive, Jc, J_feet, J_pelvis, R_headin
     M_r = Gam.T @ M @ Gam
     G_r = Gam.T @ G
     h_r = Gam.T @ (h - tau_passive)
-    Rt = R_heading.T
+    Rt = R_frame.T
     J_rel = np.vstack([Rt @ (J_feet[3 * k:3 * k + 3] - J_pelvis) for k in range(LEGS)]) @ Gam
     J_w = np.vstack([Rt @ J_feet[3 * k:3 * k + 3] for k in range(LEGS)]) @ Gam
     Lam = np.empty((LEGS, 3, 3))
@@ -166,4 +167,4 @@ def reduce(part: Partition, M, h, G, tau_passive, Jc, J_feet, J_pelvis, R_headin
                                                 np.ascontiguousarray(M_r[np.ix_(c, c)]),
                                                 np.ascontiguousarray(G_r[c]))
     return ReducedDynamics(Gamma=Gam, M_r=M_r, G_r=G_r, h_r=h_r, J_r=J_rel, J_w=J_w, x=x, xd=xd,
-                           Lambda=Lam, gravity_x=grav, R_heading=R_heading, partition=part)
+                           Lambda=Lam, gravity_x=grav, R_frame=R_frame, partition=part)

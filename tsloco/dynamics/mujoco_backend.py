@@ -14,7 +14,7 @@ import numpy as np
 
 from tsloco.dynamics.core import Partition, ReducedDynamics, reduce, velocity_map
 from tsloco.dynamics.loops import close_loops
-from tsloco.robot import RobotIndex, heading_rotation
+from tsloco.robot import RobotIndex, task_frame_rotation, task_frame_velocity
 
 GRAVITY = 9.81
 
@@ -131,7 +131,8 @@ class MujocoDynamics:
         mujoco.mj_jacSubtreeCom(self.m, self.d, self._jc, self.idx.pelvis_body)
         return self.robot_mass * GRAVITY * self._jc[2].copy()
 
-    def compute(self, state=None) -> ReducedDynamics:
+    def compute(self, state=None, frame: str = "heading") -> ReducedDynamics:
+        """``frame``: the task-space frame of x, ẋ, J and Λ (``tsloco.robot.TASK_FRAMES``)."""
         m, d, idx = self.m, self.d, self.idx
         mujoco.mj_fullM(m, d, self._M)
         G = self.gravity()
@@ -140,8 +141,11 @@ class MujocoDynamics:
         for k, s in enumerate(idx.foot_site):
             mujoco.mj_jacSite(m, d, self._jf[3 * k:3 * k + 3], None, s)
         mujoco.mj_jacBody(m, d, self._jp, None, idx.pelvis_body)
-        R_h = heading_rotation(d.qpos[3:7])
-        x = (d.site_xpos[idx.foot_site] - pel) @ R_h
-        xd = np.vstack([R_h.T @ ((self._jf[3 * k:3 * k + 3] - self._jp) @ d.qvel) for k in range(2)])
+        R = task_frame_rotation(d.qpos[3:7], frame)
+        x = (d.site_xpos[idx.foot_site] - pel) @ R
+        w_world = d.xmat[idx.pelvis_body].reshape(3, 3) @ d.qvel[3:6]
+        xd = np.vstack([task_frame_velocity(R, (self._jf[3 * k:3 * k + 3] - self._jp) @ d.qvel,
+                                            d.site_xpos[s] - pel, w_world, frame)
+                        for k, s in enumerate(idx.foot_site)])
         return reduce(self.part, self._M, d.qfrc_bias.copy(), G, d.qfrc_passive.copy(), Jc,
-                      self._jf, self._jp, R_h, x, xd)
+                      self._jf, self._jp, R, x, xd)

@@ -21,7 +21,7 @@ from numba import njit
 from tsloco.controllers.kernels import TASK_MOTORS, dependent_map, leg_operational_space, matmul
 from tsloco.dynamics.core import Partition
 from tsloco.dynamics.mujoco_backend import GRAVITY, loop_equalities
-from tsloco.robot import RobotIndex, yaw_wxyz
+from tsloco.robot import RobotIndex, check_frame, yaw_wxyz
 
 FREE_LIN, FREE_ROT, BALL, HINGE = 0, 1, 2, 3
 
@@ -44,9 +44,10 @@ class LegLayout:
     foot_site: np.ndarray  # (2,)
     foot_body: np.ndarray  # (2,)
     pelvis: int
+    pelvis_frame: bool = False  # task-space frame: pelvis (True) or heading (False)
 
     @classmethod
-    def from_model(cls, m: mujoco.MjModel) -> "LegLayout":
+    def from_model(cls, m: mujoco.MjModel, frame: str = "heading") -> "LegLayout":
         part, idx = Partition.from_model(m), RobotIndex.from_model(m)
         leg_dofs = np.array([np.arange(6, 19), np.arange(19, 32)])
         if not np.array_equal(np.sort(np.concatenate([part.dep, part.spring, part.ind[6:]])),
@@ -89,13 +90,13 @@ class LegLayout:
                    dof_sub=sub, anc=anc, subtree_mass=m.body_subtreemass.copy(),
                    loop_body=loop_body, loop_anchor=loop_anchor,
                    foot_site=idx.foot_site.astype(np.int64), foot_body=idx.foot_body.astype(np.int64),
-                   pelvis=int(idx.pelvis_body))
+                   pelvis=int(idx.pelvis_body), pelvis_frame=check_frame(frame) == "pelvis")
 
     def args(self):
         """The arrays in the order :func:`leg_task_dynamics` takes them."""
         return (self.leg_dofs, self.dep_l, self.task_l, self.dof_kind, self.dof_jnt, self.dof_body,
                 self.dof_sub, self.anc, self.subtree_mass, self.loop_body, self.loop_anchor,
-                self.foot_site, self.foot_body, self.pelvis)
+                self.foot_site, self.foot_body, self.pelvis, self.pelvis_frame)
 
 
 @njit(cache=True)
@@ -149,15 +150,23 @@ def _world_point(xpos, xmat, b, local, p):
 @njit(cache=True)
 def leg_task_dynamics(qpos, qvel, M, xpos, xmat, xanchor, xaxis, site_xpos, subtree_com,
                       leg_dofs, dep_l, task_l, kind, jnt, body, sub, anc, subtree_mass,
-                      loop_body, loop_anchor, foot_site, foot_body, pelvis):
-    """Per-leg J_leg, Λ, gravity term (task joints, heading frame), x and ẋ.
+                      loop_body, loop_anchor, foot_site, foot_body, pelvis, pelvis_frame):
+    """Per-leg J_leg, Λ, gravity term (task joints), x and ẋ in the task-space frame:
+    the heading frame, or with ``pelvis_frame`` the pelvis's own (x = Rᵀ(p − p_pelvis),
+    ẋ = Rᵀ J_leg q̇_leg: the pelvis's rotation moves the frame with the foot).
 
     Arrays are mjData's (2-D: xpos (nbody, 3), xmat (nbody, 9), M (nv, nv) full).
     Returns J (2, 3, 3), Lam (2, 3, 3), grav (2, 3), x (2, 3), xd (2, 3).
     Γ restricted to the task joints is nonzero only on the task and dependent rows
     ("active" dofs), so only those columns of the Jacobians are formed.
     """
-    R_h = heading_from_quat(qpos[3:7])
+    if pelvis_frame:
+        R_h = np.empty((3, 3))
+        for r in range(3):
+            for c in range(3):
+                R_h[r, c] = xmat[pelvis, 3 * r + c]
+    else:
+        R_h = heading_from_quat(qpos[3:7])
     J_out, L_out = np.zeros((2, 3, 3)), np.zeros((2, 3, 3))
     g_out, x_out, xd_out = np.zeros((2, 3)), np.zeros((2, 3)), np.zeros((2, 3))
     n = leg_dofs.shape[1]
@@ -219,9 +228,10 @@ def leg_task_dynamics(qpos, qvel, M, xpos, xmat, xanchor, xaxis, site_xpos, subt
         for c in range(n):
             for r in range(3):
                 v[r] += J_site[r, c] * qvel[dofs[c]]
-        v[0] += w_pel[1] * dp[2] - w_pel[2] * dp[1]
-        v[1] += w_pel[2] * dp[0] - w_pel[0] * dp[2]
-        v[2] += w_pel[0] * dp[1] - w_pel[1] * dp[0]
+        if not pelvis_frame:  # heading frame: the pelvis's rotation moves the foot
+            v[0] += w_pel[1] * dp[2] - w_pel[2] * dp[1]
+            v[1] += w_pel[2] * dp[0] - w_pel[0] * dp[2]
+            v[2] += w_pel[0] * dp[1] - w_pel[1] * dp[0]
         J_out[k], L_out[k], g_out[k] = J_leg, Lam, grav
         for r in range(3):
             for c in range(3):

@@ -27,7 +27,7 @@ from tsloco.dynamics.core import Partition, ReducedDynamics, reduce, velocity_ma
 from tsloco.dynamics.loops import close_loops
 from tsloco.dynamics.mujoco_backend import loop_equalities
 from tsloco.model import ModelNotFoundError, cassie_spec
-from tsloco.robot import EstimatedState, RobotIndex, heading_rotation
+from tsloco.robot import EstimatedState, RobotIndex, task_frame_rotation, task_frame_velocity
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -138,7 +138,8 @@ class PinocchioDynamics:
         self.q_mj = self.to_mj_q(q)
         return self.q_mj
 
-    def compute(self, est: EstimatedState) -> ReducedDynamics:
+    def compute(self, est: EstimatedState, frame: str = "heading") -> ReducedDynamics:
+        """``frame``: the task-space frame of x, ẋ, J and Λ (``tsloco.robot.TASK_FRAMES``)."""
         self.configuration(est)
         q, model, data = self.q, self.model, self.data
         _, Jc_pin = self._loops(q)  # kinematics, frames and Jacobians at the solved configuration
@@ -148,9 +149,10 @@ class PinocchioDynamics:
         J_feet = np.vstack([self._frame_jac(f) @ T for f in self.foot_frames])
         J_pel = np.zeros((3, model.nv))
         J_pel[:, :3] = np.eye(3)  # pelvis origin = free-joint origin: world linear velocity
-        R_h = heading_rotation(est.base_quat)
+        R_f = task_frame_rotation(est.base_quat, frame)
         p_pel = data.oMi[1].translation.copy()
-        x = np.vstack([R_h.T @ (data.oMf[f].translation - p_pel) for f in self.foot_frames])
+        dp = [data.oMf[f].translation - p_pel for f in self.foot_frames]
+        x = np.vstack([R_f.T @ p for p in dp])
         # velocities: measured ones, the loop-dependent rest solved from Jc v = 0
         part = self.part
         v_mj = np.zeros(model.nv)
@@ -168,5 +170,7 @@ class PinocchioDynamics:
         M = T.T @ M @ T
         tau_passive = -self.damping * v_mj
         tau_passive[part.spring] -= self.stiffness * (self.q_mj[self.stiff_q] - self.spring_ref)
-        xd = np.vstack([R_h.T @ ((J_feet[3 * k:3 * k + 3] - J_pel) @ v_mj) for k in range(2)])
-        return reduce(part, M, h, G, tau_passive, Jc, J_feet, J_pel, R_h, x, xd)
+        w_world = R @ v_mj[3:6]
+        xd = np.vstack([task_frame_velocity(R_f, (J_feet[3 * k:3 * k + 3] - J_pel) @ v_mj, dp[k], w_world, frame)
+                        for k in range(2)])
+        return reduce(part, M, h, G, tau_passive, Jc, J_feet, J_pel, R_f, x, xd)

@@ -2,7 +2,8 @@
 
 Paper, "RL problem": policy at 40 Hz (50 ticks of the controller per step),
 observation of 47 values, action of 10 values in [−1, 1] scaled to residuals,
-150-step episodes, termination when the base is below 0.6 m, commanded speed
+150-step episodes, termination when the base is below 0.6 m (and, as a named
+deviation, when ``max_tilt_deg`` is set and the pelvis tilts more), commanded speed
 sampled per episode, randomized initial phase and base velocity.
 
 Observation order (47): v_cmd (1); base linear velocity (3, world) and angular
@@ -33,7 +34,7 @@ from tsloco.env.rewards import TERMS, RewardConfig, reward_terms, total_reward
 from tsloco.loop import ACTIONS, BatchLoop
 from tsloco.model import SimVariant
 from tsloco.reference_table import RefTable
-from tsloco.robot import heading_rotation
+from tsloco.robot import check_frame, heading_rotation
 
 OBS_DIM, ACT_DIM, TICKS = 47, 10, 50
 OBS_LAYOUT = (("cmd_vx", 1), ("base_linvel", 3), ("base_angvel", 3), ("base_quat", 4), ("motor_pos", 10),
@@ -48,7 +49,9 @@ class EnvConfig:
     speed_range: tuple = (0.0, 2.0)
     fall_height: float = 0.6
     init_base_vel_std: tuple = (0.1, 0.05, 0.05, 0.1, 0.1, 0.1)
+    max_tilt_deg: float | None = None  # also terminate when the pelvis tilts more (deviation; paper: height only)
     action_scale: list = field(default_factory=lambda: [1.0] * ACT_DIM)
+    task_frame: str = "heading"  # frame of the task-space controller and its residuals (action.frame)
 
     def __post_init__(self):
         if int(self.num_envs) < 1:
@@ -66,6 +69,9 @@ class EnvConfig:
         if scale.size != ACT_DIM or np.any(~np.isfinite(scale)) or np.any(scale < 0):
             raise ValueError(f"action scale must be 1 or {ACT_DIM} non-negative numbers")
         self.action_scale = scale
+        if self.max_tilt_deg is not None and not 0.0 < float(self.max_tilt_deg) <= 180.0:
+            raise ValueError(f"env.max_tilt_deg must be in (0, 180] or null, got {self.max_tilt_deg}")
+        check_frame(self.task_frame)
 
 
 class CassieVecEnv(VecEnv):
@@ -81,7 +87,8 @@ class CassieVecEnv(VecEnv):
         self.num_envs, self.num_actions = int(self.cfg.num_envs), ACT_DIM
         self.max_episode_length = int(self.cfg.episode_steps)
         self.device = device
-        self.loop = BatchLoop(self.num_envs, action, sim, gains, actuator, reference, self.cfg.workers)
+        self.loop = BatchLoop(self.num_envs, action, sim, gains, actuator, reference, self.cfg.workers,
+                              frame=self.cfg.task_frame)
         self.reference = reference
         self.init = InitialStates(self.loop.m, reference, self.cfg.init_base_vel_std,
                                   on_floor=self.loop.variant.name == "floor")
@@ -90,7 +97,7 @@ class CassieVecEnv(VecEnv):
         self.prev_action = np.zeros((self.num_envs, ACT_DIM))
         self.last_terms: dict[str, np.ndarray] = {}
         self.last_features = np.zeros((self.num_envs, F.N_FEATURES))
-        self.stats = dict(episodes=0, terminated=0, falls=0, nan_actions=0, diverged=0, timeouts=0)
+        self.stats = dict(episodes=0, terminated=0, falls=0, tilted=0, nan_actions=0, diverged=0, timeouts=0)
         idx = self.loop.idx
         self._sel = (idx.motor_qpos, idx.motor_dof, idx.passive_qpos, idx.passive_dof, idx.foot_site)
         for e in range(self.num_envs):
@@ -128,6 +135,12 @@ class CassieVecEnv(VecEnv):
                                      feet.ravel(), [np.sin(ph), np.cos(ph)]])
         return obs
 
+    def tilt_deg(self) -> np.ndarray:
+        """Angle (deg) between each pelvis's z axis and the world's: cos = 1 − 2(x² + y²)."""
+        q = np.array([d.qpos[3:7] for d in self.loop.datas])
+        c = np.clip(1.0 - 2.0 * (q[:, 1] ** 2 + q[:, 2] ** 2), -1.0, 1.0)
+        return np.degrees(np.arccos(c))
+
     def get_observations(self) -> TensorDict:
         t = torch.as_tensor(self._obs, dtype=torch.float32)
         return TensorDict({"policy": t}, batch_size=[self.num_envs])
@@ -150,16 +163,21 @@ class CassieVecEnv(VecEnv):
         z = np.array([d.qpos[2] for d in self.loop.datas])
         diverged = ~self.loop.alive
         fell = (z < self.cfg.fall_height) & ~diverged
-        terminated = fell | diverged | bad
+        tilted = np.zeros(self.num_envs, bool)
+        if self.cfg.max_tilt_deg is not None:
+            tilted = (self.tilt_deg() > float(self.cfg.max_tilt_deg)) & ~diverged & ~fell
+        terminated = fell | tilted | diverged | bad
         time_out = (self.episode_length_buf.numpy() >= self.max_episode_length) & ~terminated
         reward = np.where(diverged | bad, 0.0, reward)
         vx = feat[:, F.VX] / TICKS
         info = {"terms": terms, "features": feat, "speed_error": np.abs(vx - self.loop.speed),
-                "cmd_vx": self.loop.speed.copy(), "nan_action": bad, "diverged": diverged, "fell": fell}
+                "cmd_vx": self.loop.speed.copy(), "nan_action": bad, "diverged": diverged, "fell": fell,
+                "tilted": tilted}
         done = terminated | time_out
         self.stats["episodes"] += int(done.sum())
         self.stats["terminated"] += int(terminated.sum())
         self.stats["falls"] += int(fell.sum())
+        self.stats["tilted"] += int(tilted.sum())
         self.stats["nan_actions"] += int(bad.sum())
         self.stats["diverged"] += int(diverged.sum())
         self.stats["timeouts"] += int(time_out.sum())

@@ -30,6 +30,7 @@ def _plain(node):
 def env_config(cfg) -> EnvConfig:
     e = dict(_plain(cfg.env))
     e["action_scale"] = _plain(cfg.action.scale)
+    e["task_frame"] = cfg.action.get("frame", "heading")
     return EnvConfig(**e)
 
 
