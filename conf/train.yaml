@@ -22,7 +22,8 @@ env:
 
 train:
   iterations: 3        # a short default; the paper's curves need ~10^4 iterations (see README)
-  save_interval: 50
+  save_interval: 50    # checkpoint every this many iterations ...
+  save_every_min: 10   # ... and at least every this many minutes (0 = off); SIGINT/SIGTERM save too
   device: cpu
   torch_threads: 1
 

@@ -80,15 +80,92 @@ def test_resume_continues_the_iteration_count(tmp_path):
     assert r.returncode != 0 and "does not exist" in r.stderr
 
 
-def test_ctrl_c_saves_a_checkpoint(tmp_path):
+def _start(args, run, tmp_path):
+    return subprocess.Popen([sys.executable, "-m", "tsloco.train", *TINY, "train.iterations=1000", *args,
+                             f"hydra.run.dir={run}"], cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)
+
+
+def _wait_rows(p, run, n, timeout=240):
+    deadline = time.time() + timeout
+    while time.time() < deadline and p.poll() is None:
+        if (run / "metrics.csv").exists() and len(_rows(run)) >= n:
+            return
+        time.sleep(0.2)
+    raise AssertionError(f"training did not log {n} iterations: {p.poll()}")
+
+
+def _iterations(run):
+    return [int(r["iteration"]) for r in _rows(run)]
+
+
+@pytest.mark.parametrize("sig, status", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_sigint_and_sigterm_save_the_last_completed_iteration(tmp_path, sig, status):
     run = tmp_path / "run"
-    p = subprocess.Popen([sys.executable, "-m", "tsloco.train", *TINY, "train.iterations=1000",
-                          f"hydra.run.dir={run}"], cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-    deadline = time.time() + 240
-    while time.time() < deadline and not (run / "metrics.csv").exists():
-        time.sleep(0.5)
-    time.sleep(1.0)
-    p.send_signal(signal.SIGINT)
-    p.communicate(timeout=120)
+    p = _start([], run, tmp_path)
+    _wait_rows(p, run, 2)
+    p.send_signal(sig)
+    _, err = p.communicate(timeout=120)
+    assert p.returncode == status, err[-2000:]
+    assert "Traceback" not in err and f"interrupted by {signal.Signals(sig).name}" in err
     ck = torch.load(run / "checkpoints" / "latest.pt", weights_only=False)
-    assert ck["iter"] >= 1 and ck["iter"] == len(_rows(run))
+    assert ck["iter"] >= 2 and ck["iter"] == len(_rows(run))
+    assert os.path.isfile(run / "checkpoints" / f"model_{ck['iter']}.pt")
+
+
+def test_sigkill_then_resume_keeps_one_row_per_iteration(tmp_path):
+    """A SIGKILL after the last checkpoint: resume cuts metrics.csv, train.rrd and
+    TensorBoard back to the checkpoint, so every iteration appears exactly once."""
+    run = tmp_path / "run"
+    p = _start(["train.save_interval=3"], run, tmp_path)
+    _wait_rows(p, run, 5)
+    p.kill()
+    p.communicate(timeout=60)
+    logged = _iterations(run)
+    ck = torch.load(run / "checkpoints" / "latest.pt", weights_only=False)["iter"]
+    assert ck % 3 == 0 and ck < max(logged)  # some logged iterations are past the checkpoint
+    r = _train([f"resume={run}", "train.iterations=2"], tmp_path)
+    assert f"cut back from {len(logged)} to {ck} rows" in r.stderr
+    assert _iterations(run) == list(range(1, ck + 3))
+    assert [int(x["samples"]) for x in _rows(run)] == [40 * i for i in range(1, ck + 3)]
+
+    from rerun.chunk import RrdReader
+
+    steps = {}
+    for c in RrdReader(str(run / "train.rrd")).stream().to_chunks():
+        if c.entity_path.startswith("/metrics/"):
+            rb = c.to_record_batch()
+            if "iteration" in rb.schema.names:
+                steps.setdefault(c.entity_path, []).extend(rb.column("iteration").to_pylist())
+    assert steps and all(sorted(v) == list(range(1, ck + 3)) for v in steps.values()), steps
+
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    acc = EventAccumulator(str(run))
+    acc.Reload()
+    tag = acc.Tags()["scalars"][0]
+    assert [e.step for e in acc.Scalars(tag)] == list(range(0, ck + 2))
+
+
+def test_corrupt_latest_checkpoint_falls_back_to_the_newest_intact_one(tmp_path):
+    run = tmp_path / "run"
+    _train([*TINY, "train.iterations=3", "train.save_interval=1", f"hydra.run.dir={run}"], tmp_path)
+    ckpts = run / "checkpoints"
+    for name in ("latest.pt", "model_3.pt"):
+        data = (ckpts / name).read_bytes()
+        (ckpts / name).write_bytes(data[: len(data) // 2])  # truncated, as by a full disk
+    r = _train([f"resume={run}", "train.iterations=1"], tmp_path)
+    assert "is truncated or corrupt; falling back to model_2.pt (iteration 2)" in r.stderr
+    assert _iterations(run) == [1, 2, 3]
+    assert torch.load(ckpts / "latest.pt", weights_only=False)["iter"] == 3
+    r = _train([f"resume={ckpts / 'model_9.pt'}"], tmp_path, check=False)
+    assert r.returncode != 0 and "does not exist" in r.stderr
+
+
+def test_metrics_truncate_drops_later_repeated_and_half_written_rows(tmp_path):
+    from tsloco.training.runner import MetricsCSV
+
+    path = tmp_path / "metrics.csv"
+    path.write_text("iteration,samples,mean_reward\n1,40,1.0\n2,80,2.0\n2,80,2.0\n3,120,3.0\n4,16")
+    assert MetricsCSV(str(path)).truncate(3) == (5, 3)
+    assert path.read_text().splitlines() == ["iteration,samples,mean_reward", "1,40,1.0", "2,80,2.0", "3,120,3.0"]

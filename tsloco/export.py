@@ -137,7 +137,7 @@ def export(checkpoint: str, out_dir: str | None = None, onnx: bool = True) -> di
         warnings.simplefilter("ignore", DeprecationWarning)
         torch.jit.script(actor.as_jit().to("cpu")).save(os.path.join(out_dir, files["torchscript"]))
     if onnx:
-        model = actor.as_onnx(verbose=False).to("cpu").eval()
+        model = actor.as_onnx().to("cpu").eval()  # rsl-rl-lib 5.5.2: no arguments
         quiet = logging.getLogger("torch.onnx")  # "torchvision is not installed" notices
         level = quiet.level
         quiet.setLevel(logging.ERROR)

@@ -54,7 +54,9 @@ def resolve_checkpoint(path: str) -> tuple[str, str]:
     path = os.path.abspath(os.path.expanduser(str(path)))
     if os.path.isdir(path):
         ckpt = os.path.join(path, "checkpoints", "latest.pt")
-        if not os.path.isfile(ckpt):
+        folder = os.path.dirname(ckpt)
+        if not os.path.isfile(ckpt) and not (os.path.isdir(folder) and any(
+                checkpoint_iteration(f) >= 0 for f in os.listdir(folder))):
             raise CheckpointError(f"{path} is not a tsloco run directory with checkpoints/latest.pt")
         return path, ckpt
     if not os.path.isfile(path):
@@ -62,6 +64,41 @@ def resolve_checkpoint(path: str) -> tuple[str, str]:
     run_dir = os.path.dirname(os.path.dirname(path)) if os.path.basename(os.path.dirname(path)) == "checkpoints" \
         else os.path.dirname(path)
     return run_dir, path
+
+
+def checkpoint_iteration(path: str) -> int:
+    """The ``<it>`` of a ``model_<it>.pt`` file name (-1 if it is not one)."""
+    name = os.path.basename(path)
+    if name.startswith("model_") and name.endswith(".pt") and name[6:-3].isdigit():
+        return int(name[6:-3])
+    return -1
+
+
+def resume_checkpoint(path: str, warn=print) -> tuple[str, str, dict]:
+    """(run_dir, checkpoint file, its contents) to resume from.
+
+    A run directory resumes from ``checkpoints/latest.pt``; if that file is truncated or
+    corrupt, ``warn`` gets one line and the newest intact ``model_<it>.pt`` is used
+    instead. An explicitly named ``.pt`` file must be intact."""
+    run_dir, ckpt = resolve_checkpoint(path)
+    if not os.path.isdir(os.path.abspath(os.path.expanduser(str(path)))):
+        return run_dir, ckpt, load_checkpoint_dict(ckpt)
+    try:
+        return run_dir, ckpt, load_checkpoint_dict(ckpt)
+    except CheckpointError:
+        folder = os.path.dirname(ckpt)
+        models = sorted((f for f in os.listdir(folder) if checkpoint_iteration(f) >= 0),
+                        key=checkpoint_iteration, reverse=True)
+        for name in models:
+            try:
+                d = load_checkpoint_dict(os.path.join(folder, name))
+            except CheckpointError:
+                continue
+            warn(f"resume: {ckpt} is truncated or corrupt; falling back to {name} "
+                 f"(iteration {d.get('iter')})")
+            return run_dir, os.path.join(folder, name), d
+        raise CheckpointError(f"{ckpt} is truncated or corrupt and no intact checkpoints/model_<it>.pt "
+                              f"exists in {folder}") from None
 
 
 def load_checkpoint_dict(path: str) -> dict:

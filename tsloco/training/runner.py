@@ -4,16 +4,26 @@ The learning loop is rsl-rl's (act → env.step → process_env_step → compute
 → update, its TensorBoard logger); this subclass adds what a run directory needs
 (conventions.md, "Files of a run"): ``metrics.csv`` (one row per iteration,
 appended on resume), atomic checkpoints ``checkpoints/model_<it>.pt`` and
-``checkpoints/latest.pt`` (rsl-rl's format; ``iter`` = completed iterations), a
-tqdm bar with reward and samples/s, and a checkpoint on Ctrl-C.
+``checkpoints/latest.pt`` (rsl-rl's format; ``iter`` = completed iterations) every
+``save_interval`` iterations and every ``save_every_min`` minutes, and a tqdm bar
+with reward and samples/s.
+
+Interruptions: SIGINT (Ctrl-C) and SIGTERM (job schedulers, shutdowns) save a
+checkpoint of the last *completed* iteration — a copy of the learner's state taken
+after each update, so an update cut short is never saved — and end the run with
+:class:`TrainingInterrupted`. A SIGKILL loses the iterations since the last
+checkpoint; ``resume=`` then cuts metrics.csv (and TensorBoard, through
+``purge_step``) back to the checkpoint, so a learning curve never holds a row twice.
 """
 
 from __future__ import annotations
 
 import contextlib
+import copy
 import csv
 import io
 import os
+import signal
 import statistics
 import time
 
@@ -53,10 +63,49 @@ class MetricsCSV:
             f.flush()
             os.fsync(f.fileno())
 
+    def truncate(self, iteration: int) -> tuple[int, int]:
+        """Keep the rows up to ``iteration`` (a checkpoint's); drop later, repeated and
+        malformed ones (a kill mid-write). Atomic; returns (rows before, rows kept)."""
+        if self.fields is None:
+            return 0, 0
+        with open(self.path, newline="") as f:
+            rows = list(csv.reader(f))[1:]
+        kept, seen = [], set()
+        for r in rows:
+            try:
+                it = int(r[self.fields.index("iteration")])
+            except (ValueError, IndexError):
+                continue
+            if len(r) == len(self.fields) and it <= iteration and it not in seen:
+                kept.append(r)
+                seen.add(it)
+        tmp = f"{self.path}.tmp{os.getpid()}"
+        with open(tmp, "w", newline="") as f:
+            w = csv.writer(f)
+            w.writerow(self.fields)
+            w.writerows(kept)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, self.path)
+        return len(rows), len(kept)
+
+
+class TrainingInterrupted(Exception):
+    """SIGINT or SIGTERM during training; a checkpoint of the last completed iteration was saved."""
+
+    def __init__(self, signum: int, checkpoint: str | None = None):
+        self.signum, self.checkpoint = signum, checkpoint
+        super().__init__(f"{signal.Signals(signum).name}")
+
+
+
 
 class TslocoRunner(OnPolicyRunner):
-    def __init__(self, env, train_cfg: dict, run_dir: str, device: str = "cpu", callbacks=()):
+    def __init__(self, env, train_cfg: dict, run_dir: str, device: str = "cpu", callbacks=(),
+                 save_every_min: float = 10.0, purge_step: int | None = None):
         self.run_dir = run_dir
+        self.save_every_s = float(save_every_min) * 60.0 if save_every_min else float("inf")
+        self.purge_step = purge_step  # resume: TensorBoard drops events at steps >= this
         self.ckpt_dir = os.path.join(run_dir, "checkpoints")
         os.makedirs(self.ckpt_dir, exist_ok=True)
         with contextlib.redirect_stdout(io.StringIO()):  # rsl-rl prints the model summary
@@ -67,17 +116,25 @@ class TslocoRunner(OnPolicyRunner):
         self.callbacks = list(callbacks)  # f(runner, row) after every iteration
 
     # --- checkpoints ------------------------------------------------------------------
-    def save(self, path: str, infos: dict | None = None) -> None:
+    def state(self) -> dict:
+        """The learner's state as rsl-rl saves it, plus ``iter`` and tsloco's counters."""
         saved = self.alg.save()
         saved["iter"] = self.current_learning_iteration
-        saved["infos"] = {"samples": self.samples, "wall_time_s": self.wall_time, **(infos or {})}
+        saved["infos"] = {"samples": self.samples, "wall_time_s": self.wall_time}
+        return saved
+
+    def save(self, path: str, infos: dict | None = None) -> None:
+        saved = self.state()
+        saved["infos"].update(infos or {})
         atomic_torch_save(saved, path)
 
-    def save_checkpoint(self) -> str:
-        it = self.current_learning_iteration
-        path = os.path.join(self.ckpt_dir, f"model_{it}.pt")
-        self.save(path)
-        self.save(os.path.join(self.ckpt_dir, "latest.pt"))
+    def save_checkpoint(self, state: dict | None = None) -> str:
+        """``model_<it>.pt`` and ``latest.pt`` of ``state`` (default: now)."""
+        state = self.state() if state is None else state
+        path = os.path.join(self.ckpt_dir, f"model_{state['iter']}.pt")
+        atomic_torch_save(state, path)
+        atomic_torch_save(state, os.path.join(self.ckpt_dir, "latest.pt"))
+        self._last_save = time.monotonic()
         return path
 
     def load(self, path: str, load_cfg=None, strict: bool = True, map_location=None) -> dict:
@@ -87,12 +144,46 @@ class TslocoRunner(OnPolicyRunner):
         return infos
 
     # --- learning ---------------------------------------------------------------------
-    def learn(self, num_learning_iterations: int, init_at_random_ep_len: bool = False) -> None:
-        env, alg = self.env, self.alg
-        obs = env.get_observations().to(self.device)
-        alg.train_mode()
+    def _init_writer(self) -> None:
         with contextlib.redirect_stdout(io.StringIO()):
             self.logger.init_logging_writer()
+        w = self.logger.writer
+        if self.purge_step is not None and w is not None and type(w).__name__ == "SummaryWriter":
+            from torch.utils.tensorboard import SummaryWriter
+
+            w.close()  # reopen so that TensorBoard discards what a killed run logged past the checkpoint
+            self.logger.writer = SummaryWriter(log_dir=self.run_dir, flush_secs=10, purge_step=self.purge_step)
+
+    def learn(self, num_learning_iterations: int, init_at_random_ep_len: bool = False) -> None:
+        """``num_learning_iterations`` more iterations; SIGINT/SIGTERM save the last completed
+        one and raise :class:`TrainingInterrupted`."""
+        self._defer, self._pending = False, None
+        handlers = {s: signal.signal(s, self._on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+        try:
+            self._learn(num_learning_iterations)
+        except (KeyboardInterrupt, TrainingInterrupted) as exc:
+            for s in handlers:  # a second signal must not cut the checkpoint short
+                signal.signal(s, signal.SIG_IGN)
+            path = self.save_checkpoint(self._completed)
+            signum = exc.signum if isinstance(exc, TrainingInterrupted) else signal.SIGINT
+            raise TrainingInterrupted(signum, path) from None
+        finally:
+            for s, h in handlers.items():
+                signal.signal(s, h)
+
+    def _on_signal(self, signum, frame) -> None:
+        if self._defer:  # between a metrics row and its snapshot: finish both first
+            self._pending = signum
+        else:
+            raise TrainingInterrupted(signum)
+
+    def _learn(self, num_learning_iterations: int) -> None:
+        env, alg = self.env, self.alg
+        self._completed = copy.deepcopy(self.state())  # what an interruption saves: the last completed iteration
+        self._last_save = time.monotonic()
+        obs = env.get_observations().to(self.device)
+        alg.train_mode()
+        self._init_writer()
         steps = self.cfg["num_steps_per_env"]
         start = self.current_learning_iteration
         bar = tqdm(range(start, start + num_learning_iterations), desc="training", unit="it",
@@ -145,19 +236,20 @@ class TslocoRunner(OnPolicyRunner):
                        **{f"loss_{k}": float(v) for k, v in loss.items()},
                        "action_std": float(alg.get_policy().output_std.mean()),
                        "learning_rate": float(alg.learning_rate)}
+                self._defer = True  # the row and the state saved on interruption stay in step
                 self.metrics.write(row)
+                self._completed = copy.deepcopy(self.state())
+                self._defer = False
+                if self._pending is not None:
+                    raise TrainingInterrupted(self._pending)
                 for cb in self.callbacks:
                     cb(self, row)
                 bar.set_postfix(reward=f"{row['mean_reward']:.2f}", samples_s=f"{row['samples_per_s']:.0f}",
                                 fall=f"{row['fall_rate']:.2f}")
-                if (it + 1) % self.cfg["save_interval"] == 0:
-                    self.save_checkpoint()
-        except KeyboardInterrupt:
+                if (it + 1) % self.cfg["save_interval"] == 0 or time.monotonic() - self._last_save >= self.save_every_s:
+                    self.save_checkpoint(self._completed)
+        finally:
             bar.close()
-            path = self.save_checkpoint()
-            print(f"\ninterrupted: checkpoint saved to {path} (resume with resume={self.run_dir})")
-            raise
-        bar.close()
-        self.save_checkpoint()
+        self.save_checkpoint(self._completed)
         if self.logger.writer is not None:
             self.logger.writer.flush()

@@ -4,14 +4,15 @@ from __future__ import annotations
 
 import os
 import random
+import sys
 
 import numpy as np
 import torch
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, OmegaConf
 
-from tsloco.training.run_files import load_checkpoint_dict, resolve_checkpoint, write_manifest
-from tsloco.training.runner import TslocoRunner
+from tsloco.training.run_files import resume_checkpoint, write_manifest
+from tsloco.training.runner import MetricsCSV, TrainingInterrupted, TslocoRunner
 from tsloco.training.setup import make_env, ppo_config, reference_table, validate
 from tsloco.viz.training import from_config as rerun_recorder  # train.rrd (issue 6)
 
@@ -24,20 +25,27 @@ def seed_everything(seed: int) -> None:
 
 def train(cfg: DictConfig) -> str:
     run_dir = HydraConfig.get().runtime.output_dir
-    ckpt = None
+    ckpt, resume_it = None, None
     if cfg.resume:
-        run_dir, ckpt = resolve_checkpoint(cfg.resume)
-        load_checkpoint_dict(ckpt)  # clear error if it is not a checkpoint
+        run_dir, ckpt, state = resume_checkpoint(cfg.resume, warn=lambda m: print(m, file=sys.stderr))
+        resume_it = int(state.get("iter", 0))
         saved = OmegaConf.load(os.path.join(run_dir, ".hydra", "config.yaml"))
         saved.train.iterations = cfg.train.iterations
+        if "save_every_min" in cfg.train:
+            saved.train.save_every_min = cfg.train.save_every_min
         cfg = saved
+        before, kept = MetricsCSV(os.path.join(run_dir, "metrics.csv")).truncate(resume_it)
+        if kept != before:
+            print(f"resume: metrics.csv cut back from {before} to {kept} rows (checkpoint iteration {resume_it})",
+                  file=sys.stderr)
     validate(cfg)
     torch.set_num_threads(int(cfg.train.torch_threads))
     seed_everything(int(cfg.seed))
     table, lib = reference_table(cfg)
     env = make_env(cfg, table=table)
-    runner = TslocoRunner(env, ppo_config(cfg, env.num_envs), run_dir, device=cfg.train.device)
-    recorder = rerun_recorder(run_dir, cfg)
+    runner = TslocoRunner(env, ppo_config(cfg, env.num_envs), run_dir, device=cfg.train.device,
+                          save_every_min=float(cfg.train.get("save_every_min", 10.0) or 0.0), purge_step=resume_it)
+    recorder = rerun_recorder(run_dir, cfg, resume_iteration=resume_it)
     if recorder is not None:
         runner.callbacks.append(recorder)
     if ckpt:
@@ -47,6 +55,10 @@ def train(cfg: DictConfig) -> str:
     print(f"run directory: {run_dir}")
     try:
         runner.learn(int(cfg.train.iterations))
+    except TrainingInterrupted as exc:
+        print(f"\ninterrupted by {exc}: checkpoint saved to {exc.checkpoint} (resume with resume={run_dir})",
+              file=sys.stderr)
+        raise SystemExit(128 + int(exc.signum)) from None
     finally:
         if recorder is not None:
             recorder.close()

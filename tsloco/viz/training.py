@@ -16,7 +16,9 @@ Resume: rerun cannot append to an .rrd file, so an existing ``train.rrd`` is rea
 back and re-sent into the new recording first, and scalars it lacks (iterations
 still buffered when a run crashed) are rebuilt from ``metrics.csv``; if it cannot be
 read at all, all scalars come from ``metrics.csv`` (its 3D rollouts are then lost,
-with a warning).
+with a warning). Resuming from a checkpoint (``resume_iteration``): the scalars all
+come from ``metrics.csv`` (already cut back to the checkpoint) and 3D rollouts of
+later iterations are dropped, so nothing past the checkpoint survives.
 """
 
 from __future__ import annotations
@@ -55,7 +57,7 @@ class TrainingRecorder:
     """Callback ``f(runner, row)`` writing ``<run_dir>/train.rrd``; :meth:`close` at the end."""
 
     def __init__(self, run_dir: str, cfg=None, rollout_every: int = 0, rollout_speed: float = 1.0,
-                 hz: float = 200.0):
+                 hz: float = 200.0, resume_iteration: int | None = None):
         if int(rollout_every) < 0:
             raise ValueError(f"log.rerun_rollout_every must be >= 0 (0 = off), got {rollout_every}")
         if rollout_every and cfg is None:
@@ -69,11 +71,15 @@ class TrainingRecorder:
         self._rows, self._series, self._last_flush = [], None, time.monotonic()
         resumed = os.path.exists(self.path)
         old = self._read_previous()
+        if old is not None and resume_iteration is not None:
+            old = [c for c in old if not c.entity_path.startswith("/metrics/")
+                   and self._rollout_iteration(c.entity_path) <= resume_iteration]
         self.rec = open_recording(self.path, "tsloco_train", recording_id=os.path.basename(os.path.abspath(run_dir)))
         if old is not None:
             self.rec.send_chunks(old)
         if resumed:
-            self._relog_metrics_csv(after=self._last_iteration(old or []))
+            after = 0 if resume_iteration is not None else self._last_iteration(old or [])
+            self._relog_metrics_csv(after=after)
             self.flush()
             os.remove(self.path + ".prev")
 
@@ -90,6 +96,14 @@ class TrainingRecorder:
             warnings.warn(f"could not read the previous {self.path} ({exc}); rebuilding its scalars from "
                           "metrics.csv (its 3D rollouts are lost)", stacklevel=3)
             return None
+
+    @staticmethod
+    def _rollout_iteration(entity_path: str) -> int:
+        """N of an entity under ``/rollouts/it_N``; -1 for any other entity."""
+        parts = entity_path.strip("/").split("/")
+        if len(parts) >= 2 and parts[0] == "rollouts" and parts[1].startswith("it_") and parts[1][3:].isdigit():
+            return int(parts[1][3:])
+        return -1
 
     @staticmethod
     def _last_iteration(chunks) -> int:
@@ -189,10 +203,11 @@ class TrainingRecorder:
         self.rec.disconnect()
 
 
-def from_config(run_dir: str, cfg) -> TrainingRecorder | None:
+def from_config(run_dir: str, cfg, resume_iteration: int | None = None) -> TrainingRecorder | None:
     """The recorder ``cfg.log`` asks for (``log.rerun``), or None."""
     log = cfg.get("log", {}) or {}
     if not log.get("rerun", False):
         return None
     return TrainingRecorder(run_dir, cfg, int(log.get("rerun_rollout_every", 0) or 0),
-                            float(log.get("rerun_rollout_speed", 1.0)), float(log.get("rerun_hz", 200.0)))
+                            float(log.get("rerun_rollout_speed", 1.0)), float(log.get("rerun_hz", 200.0)),
+                            resume_iteration=resume_iteration)
