@@ -11,10 +11,10 @@ from tsloco.actuator import ActuatorConfig
 from tsloco.controllers.gains import Gains, GainError
 from tsloco.controllers.task_space import JointPDController, TaskSpaceController
 from tsloco.dynamics import MujocoDynamics, PinocchioDynamics, random_state
-from tsloco.dynamics.mujoco_kernel import LegLayout
+from tsloco.dynamics.mujoco_kernel import LegLayout, leg_task_dynamics_from_data
 from tsloco.loop import BatchLoop, controller_torque
 from tsloco.reference_table import F_REF, PHI, Q_MOTOR, X_REF, RefTable
-from tsloco.robot import RobotIndex, read_state
+from tsloco.robot import RobotIndex, heading_rotation, read_state
 from tsloco.sim import CassieSim
 
 
@@ -120,9 +120,10 @@ def test_commanded_stance_force_appears_at_the_contacts(F_cmd):
         assert np.linalg.norm(delta[k] - F_cmd) <= 0.10 * np.linalg.norm(F_cmd)
 
 
-def test_backends_and_compiled_loop_give_the_same_torques(robot, rng):
+@pytest.mark.parametrize("frame", ["heading", "pelvis"])
+def test_backends_and_compiled_loop_give_the_same_torques(robot, rng, frame):
     idx = RobotIndex.from_model(robot)
-    layout = LegLayout.from_model(robot)
+    layout = LegLayout.from_model(robot, frame)
     pin_dyn = PinocchioDynamics(robot)
     ctl, g = TaskSpaceController(), Gains()
     M = np.zeros((robot.nv, robot.nv))
@@ -136,8 +137,8 @@ def test_backends_and_compiled_loop_give_the_same_torques(robot, rng):
         F = rng.normal(scale=100.0, size=(2, 3))
         phi = rng.uniform(0, 1, 2)
         theta = g.theta_ref() + rng.normal(scale=0.1, size=4)
-        t_mj = ctl.torque(MujocoDynamics(robot, d).compute(), est, x_tgt, F, phi, theta)
-        t_pin = ctl.torque(pin_dyn.compute(est), est, x_tgt, F, phi, theta)
+        t_mj = ctl.torque(MujocoDynamics(robot, d).compute(frame=frame), est, x_tgt, F, phi, theta)
+        t_pin = ctl.torque(pin_dyn.compute(est, frame=frame), est, x_tgt, F, phi, theta)
         ref = np.zeros(24)
         ref[F_REF], ref[PHI] = F.ravel(), phi
         residual = np.r_[(x_tgt - 0.0).ravel(), theta - g.theta_ref()]
@@ -149,6 +150,34 @@ def test_backends_and_compiled_loop_give_the_same_torques(robot, rng):
         scale = np.abs(t_mj).max()
         assert np.abs(t_pin - t_mj).max() <= 1e-6 * scale
         assert np.abs(t_kernel - t_mj).max() <= 1e-9 * scale
+
+
+@pytest.mark.parametrize("frame", ["heading", "pelvis"])
+def test_task_frame_feet_and_velocities_against_finite_differences(robot, rng, frame):
+    """x = R_Fᵀ (p_foot − p_pelvis) with R_F the heading or pelvis rotation; ẋ its time
+    derivative in the pelvis frame, R_Hᵀ d/dt (p_foot − p_pelvis) in the heading frame (the
+    heading's own turning not differentiated, as documented)."""
+    layout = LegLayout.from_model(robot, frame)
+    idx = RobotIndex.from_model(robot)
+    d = mujoco.MjData(robot)
+    h = 1e-6
+    for _ in range(5):
+        q, v = random_state(robot, rng, rod_spin=False)
+        x, dp = [], []
+        for t in (-h, h):
+            d.qpos[:] = q
+            mujoco.mj_integratePos(robot, d.qpos, v, t)
+            d.qvel[:] = v
+            mujoco.mj_forward(robot, d)
+            x.append(leg_task_dynamics_from_data(robot, d, layout)[3])
+            dp.append(d.site_xpos[idx.foot_site] - d.xpos[idx.pelvis_body])
+        d.qpos[:], d.qvel[:] = q, v
+        mujoco.mj_forward(robot, d)
+        _, _, _, x0, xd = leg_task_dynamics_from_data(robot, d, layout)
+        R = d.xmat[idx.pelvis_body].reshape(3, 3) if frame == "pelvis" else heading_rotation(q[3:7])
+        assert np.allclose(x0, (d.site_xpos[idx.foot_site] - d.xpos[idx.pelvis_body]) @ R, atol=1e-12)
+        fd = (x[1] - x[0]) / (2 * h) if frame == "pelvis" else (dp[1] - dp[0]) / (2 * h) @ R
+        assert np.abs(xd - fd).max() <= 1e-5 * max(1.0, np.abs(fd).max()), (xd, fd)
 
 
 def test_compiled_loop_reproduces_the_python_loop():

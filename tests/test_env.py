@@ -137,6 +137,20 @@ def test_timeout_after_the_horizon(standing):
     assert not any(o[2][0] for o in outs)
 
 
+def test_tilt_termination_ends_the_episode_with_a_flag(standing):
+    """env.max_tilt_deg (a named deviation): the pelvis tilt, acos(1 − 2(x² + y²)) of its
+    quaternion, past the limit ends the episode; the height rule still applies."""
+    env = CassieVecEnv("task", standing, EnvConfig(num_envs=2, workers=1, speed_range=(0, 0), max_tilt_deg=20.0))
+    d = env.loop.datas[1]
+    d.qpos[3:7] = [np.cos(np.radians(12.5)), np.sin(np.radians(12.5)), 0.0, 0.0]  # 25 deg roll
+    d.qvel[:] = 0.0
+    tilt = env.tilt_deg()
+    assert tilt[1] == pytest.approx(25.0) and tilt[0] < 5.0
+    _, _, terminated, _, info = env.step_numpy(np.zeros((2, 10)))
+    assert info["tilted"].tolist() == [False, True] and terminated.tolist() == [False, True]
+    assert env.stats["tilted"] == 1 and env.stats["terminated"] == 1
+
+
 def test_gymnasium_registration():
     import gymnasium as gym
 
@@ -154,3 +168,7 @@ def test_env_config_is_validated():
         EnvConfig(speed_range=(1.0, 0.5))
     with pytest.raises(ValueError, match="action scale"):
         EnvConfig(action_scale=[1.0, 2.0])
+    with pytest.raises(ValueError, match="max_tilt_deg"):
+        EnvConfig(max_tilt_deg=-1.0)
+    with pytest.raises(ValueError, match="unknown task-space frame 'world'; valid: heading, pelvis"):
+        EnvConfig(task_frame="world")

@@ -58,6 +58,8 @@ def test_same_seed_gives_identical_first_iteration(tmp_path):
     (["gains.kp_swing=[1,2]"], "kp_swing must have 3 entries"),
     (["ppo.schedule=sometimes"], "ppo.schedule must be fixed or adaptive"),
     (["log.rerun_rollout_every=-1"], "log.rerun_rollout_every must be >= 0"),
+    (["action.frame=world"], "unknown task-space frame 'world'; valid: heading, pelvis"),
+    (["env.max_tilt_deg=0"], "env.max_tilt_deg must be in (0, 180] or null"),
 ])
 def test_bad_configuration_fails_before_any_run_directory(tmp_path, args, message):
     r = _train([*TINY, *args, f"hydra.run.dir={tmp_path / 'run'}"], tmp_path, check=False)

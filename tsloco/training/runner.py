@@ -230,6 +230,8 @@ class TslocoRunner(OnPolicyRunner):
                        "episodes": ended,
                        # episodes ended by termination (fall, divergence, NaN action) ÷ episodes ended
                        "fall_rate": (env.stats["terminated"] - stats0["terminated"]) / ended if ended else 0.0,
+                       # of those, ended by env.max_tilt_deg (0 when that termination is off)
+                       "tilt_rate": (env.stats.get("tilted", 0) - stats0.get("tilted", 0)) / ended if ended else 0.0,
                        "mean_speed_error": float(np.mean(speed_err)),
                        "nan_actions": env.stats["nan_actions"] - stats0["nan_actions"],
                        "diverged": env.stats["diverged"] - stats0["diverged"],

@@ -36,7 +36,7 @@ from tsloco.viz.rollout import log_episode, open_recording
 # metrics.csv column -> entity metrics/<group>: one multi-series entity per group of like-scaled
 # values (one chunk per group and flush keeps the file small: ~1 KB per iteration)
 GROUPS = {"mean_reward": "return", "mean_episode_length": "episode_length", "mean_step_reward": "step_reward",
-          "fall_rate": "fall_rate", "mean_speed_error": "speed_error", "episodes": "counts",
+          "fall_rate": "fall_rate", "tilt_rate": "fall_rate", "mean_speed_error": "speed_error", "episodes": "counts",
           "nan_actions": "counts", "diverged": "counts", "action_std": "action_std",
           "learning_rate": "learning_rate", "samples_per_s": "throughput", "wall_time_s": "time",
           "iteration_time_s": "time"}
