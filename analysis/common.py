@@ -87,9 +87,17 @@ def is_run(path: str) -> bool:
 
 
 def find_runs(paths: list[str]) -> list[str]:
-    """Run directories (holding ``metrics.csv``) from run dirs and sweep dirs (searched 2 deep)."""
+    """Run directories (holding ``metrics.csv``) from run dirs, ``pretrained:<name>`` and sweep
+    dirs (searched 2 deep)."""
+    from tsloco import policies
+
     runs = []
     for p in paths:
+        if p.startswith(policies.PREFIX):
+            try:
+                p = policies.resolve(p)
+            except policies.PolicyNotFound as exc:
+                raise AnalysisError(str(exc)) from None
         p = os.path.abspath(os.path.expanduser(p))
         if not os.path.isdir(p):
             raise AnalysisError(f"{p} is not a directory")
@@ -243,7 +251,9 @@ def speed_sweep(pol: dict, speeds, seconds: float, episodes: int, seed: int, out
     it = None
     if pol["run"]:
         it = int(load_checkpoint_dict(pol["checkpoint"]).get("iter", 0))
-        target = os.path.join(pol["run"], "eval", f"{tag}_it{it}")
+        from tsloco.policies import output_dir
+
+        target = os.path.join(output_dir(pol["run"]), "eval", f"{tag}_it{it}")
     else:
         target = os.path.join(out, f"eval_zero_{pol['space']}", tag)
     table, meta = os.path.join(target, "rollouts.parquet"), os.path.join(target, "eval.yaml")

@@ -6,6 +6,7 @@ import pathlib
 import subprocess
 import sys
 
+import mujoco
 import numpy as np
 import pandas as pd
 import pytest
@@ -67,14 +68,16 @@ def test_zero_policy_cli_writes_documented_table_rrd_and_yaml(tmp_path):
     assert doc["episodes"][0]["steps"] == len(df) and doc["action"] == "task" and doc["checkpoint"] is None
 
 
-def test_table_matches_what_the_policy_observed(tmp_path):
-    """Each row's state is the observation the policy acted on (independent code path)."""
+@pytest.mark.parametrize("frame", ["pelvis", "heading"])
+def test_table_matches_what_the_policy_observed(tmp_path, frame):
+    """Each row's state is the observation the policy acted on (independent code path);
+    targets are x_ref + residual, rotated from the controller's frame into the heading frame."""
     from tsloco.eval import compose_eval, episode_table, rollout
     from tsloco.eval.api import run_config
     from tsloco.training.setup import make_env
     from tsloco.viz.robot import Kinematics
 
-    cfg = compose_eval(["policy=zero", "speeds=[0.8]", "seconds=0.5", f"reference={REF}"])
+    cfg = compose_eval(["policy=zero", "speeds=[0.8]", "seconds=0.5", f"reference={REF}", f"action.frame={frame}"])
     base, info = run_config(cfg)
     env = make_env(base)
     env.reset_all([0.8], [0.3])
@@ -97,7 +100,20 @@ def test_table_matches_what_the_policy_observed(tmp_path):
     target = df[[f"target_{s}_{c}" for s in "lr" for c in XYZ]].to_numpy()
     xref = df[[f"xref_{s}_{c}" for s in "lr" for c in XYZ]].to_numpy()
     acts = df[[f"action_{i}" for i in range(10)]].to_numpy()
-    np.testing.assert_allclose(target - xref, acts[:, :6], atol=1e-9)  # action.scale = 1: residual in metres
+    residual = acts[:, :6].reshape(-1, 2, 3)  # action.scale = 1: residual in metres
+    if frame == "pelvis":  # H <- P: the heading's yaw undone from the pelvis rotation
+        q = df[["base_qw", "base_qx", "base_qy", "base_qz"]].to_numpy()
+        M = []
+        for w, x, y, z in q:
+            R = np.zeros(9)
+            mujoco.mju_quat2Mat(R, np.array([w, x, y, z]))
+            R = R.reshape(3, 3)
+            yaw = np.arctan2(R[1, 0], R[0, 0])
+            c, s_ = np.cos(yaw), np.sin(yaw)
+            M.append(np.array([[c, s_, 0], [-s_, c, 0], [0, 0, 1]]) @ R)
+        residual = np.einsum("nij,nkj->nki", np.array(M), residual)
+        assert np.abs(residual - acts[:, :6].reshape(-1, 2, 3)).max() > 1e-4  # the pelvis does tilt
+    np.testing.assert_allclose(target - xref, residual.reshape(-1, 6), atol=1e-9)
 
 
 def test_control_rate_rows_are_the_ticks_of_the_policy_rows(tmp_path):

@@ -130,7 +130,9 @@ def export(checkpoint: str, out_dir: str | None = None, onnx: bool = True) -> di
         raise CheckpointError(f"{run_dir} has no .hydra/config.yaml: not a tsloco training run")
     cfg = OmegaConf.load(saved)
     actor = load_actor(ppo_config(cfg, int(cfg.env.num_envs)), ckpt)
-    out_dir = out_dir or os.path.join(run_dir, "export", f"it{int(ckpt.get('iter', 0))}")
+    from tsloco.policies import output_dir
+
+    out_dir = out_dir or os.path.join(output_dir(run_dir), "export", f"it{int(ckpt.get('iter', 0))}")
     os.makedirs(out_dir, exist_ok=True)
     files = {"torchscript": "policy.pt", "onnx": "policy.onnx" if onnx else None, "sidecar": "policy.json"}
     with warnings.catch_warnings():  # torch 2.13 deprecates TorchScript; it still is the C++/libtorch format

@@ -65,6 +65,27 @@ def task_frame_rotation(quat, frame: str = "heading") -> np.ndarray:
     return R.reshape(3, 3)
 
 
+def quat_matrices(quat) -> np.ndarray:
+    """Rotation matrices (..., 3, 3) of quaternions (..., 4) in w, x, y, z order (unit)."""
+    q = np.asarray(quat, dtype=float)
+    w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+    return np.stack([
+        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
+        np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
+        np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1)], -2)
+
+
+def frame_to_heading(quat, vectors, frame: str) -> np.ndarray:
+    """Vectors (..., k·3) given in task frame ``frame`` at pelvis orientations ``quat`` (..., 4),
+    expressed in the heading frame instead (unchanged for ``heading``)."""
+    v = np.asarray(vectors, dtype=float)
+    if check_frame(frame) == "heading":
+        return v.copy()
+    M = np.swapaxes(heading_rotation(quat), -1, -2) @ quat_matrices(quat)  # H <- P
+    vv = v.reshape(v.shape[:-1] + (-1, 3))
+    return np.einsum("...ij,...kj->...ki", M, vv).reshape(v.shape)
+
+
 def task_frame_velocity(R: np.ndarray, v_rel: np.ndarray, dp: np.ndarray, w_world: np.ndarray,
                         frame: str) -> np.ndarray:
     """ẋ in frame F of a point at ``dp`` (world) from the pelvis origin moving with world velocity

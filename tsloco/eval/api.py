@@ -57,15 +57,18 @@ def check(cfg) -> None:
 
 
 def default_out_dir(cfg) -> str:
-    """``<train run>/eval/<tag>`` for a checkpoint, ``outputs/eval/<time>_<policy>_<sim>`` otherwise."""
+    """``<train run>/eval/<tag>`` for a checkpoint (``outputs/pretrained/<name>/eval/<tag>`` for a
+    shipped policy), ``outputs/eval/<time>_<policy>_<sim>`` otherwise."""
     stamp = time.strftime("%Y-%m-%d_%H-%M-%S")
     if not cfg.checkpoint:
         return os.path.abspath(os.path.join("outputs", "eval", f"{stamp}_{cfg.policy}_{cfg.sim.name}"))
     from tsloco.training.run_files import load_checkpoint_dict, resolve_checkpoint
 
+    from tsloco.policies import output_dir
+
     run_dir, ckpt = resolve_checkpoint(cfg.checkpoint)
     tag = cfg.tag or f"it{int(load_checkpoint_dict(ckpt).get('iter', 0))}_{cfg.policy}_{cfg.sim.name}_{stamp}"
-    return os.path.join(run_dir, "eval", str(tag))
+    return os.path.join(output_dir(run_dir), "eval", str(tag))
 
 
 def compose_eval(overrides=()) -> DictConfig:
@@ -101,7 +104,12 @@ def run_eval(checkpoint=None, policy: str = "checkpoint", speeds=(0.5,), seconds
     """
     if checkpoint is not None and policy == "checkpoint" and not str(checkpoint):
         raise EvalError("checkpoint is empty")
-    ov = [f"checkpoint={_override(None if checkpoint is None else os.path.abspath(str(checkpoint)))}",
+    from tsloco.policies import PREFIX
+
+    path = None if checkpoint is None else str(checkpoint)
+    if path is not None and not path.startswith(PREFIX):
+        path = os.path.abspath(path)
+    ov = [f"checkpoint={_override(path)}",
           f"policy={policy}", f"speeds={_override(list(speeds))}", f"seconds={float(seconds)}",
           f"episodes={int(episodes)}", f"sim={sim}", f"seed={int(seed)}", f"rate={rate}",
           f"log.rerun={str(bool(rerun)).lower()}", *overrides]

@@ -10,6 +10,8 @@ the environment's automatic reset). :func:`episode_table` turns an
 
 * instantaneous quantities (``t``, ``phase``, φ, base, feet, targets, x_ref) are
   those at the row's first tick (policy rate: the state the policy observed);
+* feet, targets and x_ref are in the heading frame H whatever the controller's frame
+  (``action.frame=pelvis`` targets, x_ref and F_ref are rotated from the pelvis frame);
 * ``grf_*`` (measured contact force on the robot, world frame) and ``fref_*`` (F_ref,
   heading frame) are means over the step's 50 ticks (control rate: that tick's);
 * ``action_*`` (policy output a ∈ [−1, 1], residual = scale ⊙ a), ``reward``,
@@ -30,6 +32,7 @@ from tqdm import tqdm
 from tsloco.env.cassie_env import ACT_DIM, OBS_DIM
 from tsloco.env.rewards import TERMS
 from tsloco.reference_table import F_REF, PHI, X_REF
+from tsloco.robot import frame_to_heading
 from tsloco.viz.robot import Kinematics
 
 _XYZ = ("x", "y", "z")
@@ -62,9 +65,9 @@ class Episode:
     phase0: np.ndarray  # (S,) phase at each step's first tick
     qpos: np.ndarray  # (S, T, nq) at the start of each tick
     qvel: np.ndarray  # (S, T, nv)
-    ref: np.ndarray  # (S, T, 27) reference rows (tsloco.reference_table channels)
+    ref: np.ndarray  # (S, T, 27) reference rows (tsloco.reference_table channels), x_ref and F_ref in H
     grf: np.ndarray  # (S, T, 6) measured GRF of each tick, world, L xyz R xyz
-    x_target: np.ndarray  # (S, T, 6) x_ref + residual (task space; zeros for joint)
+    x_target: np.ndarray  # (S, T, 6) x_ref + residual in H (task space; zeros for joint)
     actions: np.ndarray  # (S, 10) as applied (non-finite rows → 0, clipped to [−1, 1])
     reward: np.ndarray  # (S,)
     terms: dict = field(default_factory=dict)  # r_<term> (S,) each
@@ -136,6 +139,12 @@ def rollout(env, act, n_steps: int, progress: bool = True, desc: str = "eval") -
             if not alive.any():
                 break
     arr = {k: np.stack(v, axis=1) for k, v in buf.items()}  # (N, S, ...)
+    frame = getattr(loop, "frame", "heading")
+    if env.action == "task" and frame != "heading":  # the controller's frame -> the heading frame H
+        quat = arr["qpos"][..., 3:7]
+        arr["x_target"] = frame_to_heading(quat, arr["x_target"], frame)
+        for ch in (X_REF, F_REF):
+            arr["ref"][..., ch] = frame_to_heading(quat, arr["ref"][..., ch], frame)
     tarr = {k: np.stack(v, axis=1) for k, v in terms.items()}
     out = []
     for e in range(n):

@@ -50,7 +50,15 @@ class CheckpointError(FileNotFoundError):
 
 
 def resolve_checkpoint(path: str) -> tuple[str, str]:
-    """(run_dir, checkpoint file) from a run directory or a .pt file; clear errors otherwise."""
+    """(run_dir, checkpoint file) from a run directory, a .pt file or ``pretrained:<name>``
+    (a policy shipped with the package, :mod:`tsloco.policies`); clear errors otherwise."""
+    from tsloco import policies
+
+    if str(path).startswith(policies.PREFIX):
+        try:
+            path = policies.resolve(str(path))
+        except policies.PolicyNotFound as exc:
+            raise CheckpointError(str(exc)) from None
     path = os.path.abspath(os.path.expanduser(str(path)))
     if os.path.isdir(path):
         ckpt = os.path.join(path, "checkpoints", "latest.pt")
