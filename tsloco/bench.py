@@ -9,7 +9,15 @@ are controlled ÷ bare policy steps/s on that same trajectory. The Pinocchio bac
 (the hardware path: Python per tick) and all-core throughput of the batched loop
 in the training configuration are reported too.
 
-``--json`` prints one JSON object with the keys listed in the issue.
+Training throughput, in the same run: ``bare_all_cores_steps_per_s`` replays the task
+trajectory's controls on ``envs`` copies with ``mujoco.rollout`` on one thread per
+core (MuJoCo's own thread pool); ``train_samples_per_s_<action>`` runs a few
+iterations of the real training loop (``tsloco.train``'s environment, rsl-rl PPO with
+``ppo=paper``, the default 32 envs on all cores, update included; median of the
+iterations after the first) with its collect / learn split; ``train_ratio_<action>``
+= training samples/s ÷ bare all-cores policy steps/s.
+
+``--json`` prints one JSON object.
 """
 
 from __future__ import annotations
@@ -158,7 +166,55 @@ def _all_cores(action: str, n_envs: int, threads: int) -> float:
     return 5 * n_envs / (time.perf_counter() - t)
 
 
-def run(reps: int = 5, envs: int = 32, threads: int | None = None) -> dict:
+def _bare_all_cores(loop: BatchLoop, ctrl: np.ndarray, n: int, threads: int, reps: int) -> float:
+    """Bare MuJoCo on ``threads`` threads: ``n`` copies of the trajectory's open-loop controls."""
+    m = loop.m
+    datas = [mujoco.MjData(m) for _ in range(threads)]
+    d = datas[0]
+    mujoco.mj_resetDataKeyframe(m, d, 0)
+    mujoco.mj_forward(m, d)
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    x0 = np.zeros(mujoco.mj_stateSize(m, spec))
+    mujoco.mj_getState(m, d, x0, spec)
+    u = np.zeros((n, len(ctrl), m.nu))
+    u[:, :, loop.idx.actuator] = ctrl
+    x0 = np.repeat(x0[None], n, axis=0)
+    best = np.inf
+    for _ in range(reps):
+        t = time.perf_counter()
+        mujoco.rollout.rollout([m] * n, datas, x0, u, persistent_pool=True)
+        best = min(best, time.perf_counter() - t)
+    return n * STEPS / best
+
+
+def _train_samples_per_s(action: str, iterations: int = 4) -> dict:
+    """Samples/s of the real training loop (env + policy + PPO update), iterations after the first."""
+    import statistics
+    import tempfile
+
+    import torch
+    from hydra import compose, initialize_config_dir
+
+    from tsloco.train import CONF_DIR
+    from tsloco.training.runner import TslocoRunner
+    from tsloco.training.setup import make_env, ppo_config
+
+    with initialize_config_dir(config_dir=CONF_DIR, version_base=None):
+        cfg = compose("train", overrides=[f"action={action}", "log.rerun=false"])
+    torch.set_num_threads(int(cfg.train.torch_threads))
+    env = make_env(cfg)
+    with tempfile.TemporaryDirectory() as tmp:
+        runner = TslocoRunner(env, ppo_config(cfg, env.num_envs), tmp, save_every_min=0)
+        runner.learn(iterations)
+        import pandas as pd
+
+        df = pd.read_csv(os.path.join(tmp, "metrics.csv")).iloc[1:]
+    return {"samples_per_s": statistics.median(df["samples_per_s"]),
+            "collect_s": statistics.median(df["collect_time_s"]), "learn_s": statistics.median(df["learn_time_s"]),
+            "num_envs": int(cfg.env.num_envs), "iterations": iterations}
+
+
+def run(reps: int = 5, envs: int = 32, threads: int | None = None, train: bool = True) -> dict:
     threads = threads or os.cpu_count() or 1
     out = {}
     for action in ("task", "joint"):
@@ -170,7 +226,15 @@ def run(reps: int = 5, envs: int = 32, threads: int | None = None) -> dict:
         out[f"bare_{action}_trajectory_steps_per_s"] = bare
         out[f"{action}_ratio"] = ctl / bare
         out[f"{action}_steps_per_s_all_cores"] = _all_cores(action, envs, threads)
+        if action == "task":
+            out["bare_all_cores_steps_per_s"] = _bare_all_cores(loop, ctrl, envs, threads, reps)
     out["bare_steps_per_s"] = out["bare_task_trajectory_steps_per_s"]
+    if train:
+        for action in ("task", "joint"):
+            t = _train_samples_per_s(action)
+            out[f"train_samples_per_s_{action}"] = t["samples_per_s"]
+            out[f"train_ratio_{action}"] = t["samples_per_s"] / out["bare_all_cores_steps_per_s"]
+            out[f"train_collect_s_{action}"], out[f"train_learn_s_{action}"] = t["collect_s"], t["learn_s"]
     out["task_pinocchio_steps_per_s"] = _pinocchio()
     out["task_python_loop_compiled_controller_steps_per_s"] = _python_loop_compiled_controller()
     out["task_python_loop_numpy_steps_per_s"] = _python_loop_numpy()
@@ -184,8 +248,9 @@ def main(argv=None) -> None:
     ap.add_argument("--reps", type=int, default=5, help="timing repetitions (best is kept)")
     ap.add_argument("--envs", type=int, default=32, help="environments for the all-cores figure")
     ap.add_argument("--threads", type=int, default=None, help="threads for the all-cores figure")
+    ap.add_argument("--no-train", action="store_true", help="skip the training-loop figures (~1 min)")
     args = ap.parse_args(argv)
-    res = run(args.reps, args.envs, args.threads)
+    res = run(args.reps, args.envs, args.threads, train=not args.no_train)
     if args.json:
         print(json.dumps(res))
         return
@@ -205,6 +270,13 @@ def main(argv=None) -> None:
     ac = res["all_cores"]
     tab.add_row(f"task space, {ac['num_envs']} envs on {ac['threads']} threads", f"{res['task_steps_per_s_all_cores']:.0f}", "")
     tab.add_row(f"joint PD, {ac['num_envs']} envs on {ac['threads']} threads", f"{res['joint_steps_per_s_all_cores']:.0f}", "")
+    allb = res["bare_all_cores_steps_per_s"]
+    tab.add_row(f"bare MuJoCo, {ac['num_envs']} copies on {ac['threads']} threads", f"{allb:.0f}", "1 (all cores)")
+    for action in ("task", "joint"):
+        if f"train_samples_per_s_{action}" in res:
+            tab.add_row(f"training ({action}; collect {res[f'train_collect_s_{action}']:.1f} s + "
+                        f"learn {res[f'train_learn_s_{action}']:.1f} s per iteration)",
+                        f"{res[f'train_samples_per_s_{action}']:.0f}", f"{res[f'train_ratio_{action}']:.2f} (all cores)")
     Console().print(tab)
 
 

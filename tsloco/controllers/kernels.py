@@ -79,6 +79,25 @@ def dependent_map(A, B):
 
 
 @njit(cache=True)
+def dependent_map_into(Jc, nt, out):
+    """``out`` (nd × nt) = −(AᵀA)⁻¹ Aᵀ B with B = Jc[:, :nt], A = Jc[:, nt:] (no copies of A, B)."""
+    nr, nd = Jc.shape[0], Jc.shape[1] - nt
+    AtA, AtB = np.zeros((nd, nd)), np.zeros((nd, nt))
+    for r in range(nr):
+        for i in range(nd):
+            a = Jc[r, nt + i]
+            if a != 0.0:
+                for j in range(nd):
+                    AtA[i, j] += a * Jc[r, nt + j]
+                for j in range(nt):
+                    AtB[i, j] += a * Jc[r, j]
+    X = spd_solve(AtA, AtB)
+    for i in range(nd):
+        for j in range(nt):
+            out[i, j] = -X[i, j]
+
+
+@njit(cache=True)
 def inv3(A):
     """Inverse of a 3 × 3 matrix by cofactors."""
     c00 = A[1, 1] * A[2, 2] - A[1, 2] * A[2, 1]
@@ -102,10 +121,23 @@ def inv3(A):
 def leg_operational_space(J, M, G):
     """Λ = (J M⁻¹ Jᵀ)⁻¹ and the gravity term Λ J M⁻¹ G of one leg (fixed-pelvis model)."""
     if J.shape[0] == 3 and J.shape[1] == 3:
-        JMinv = matmul(J, inv3(M))
-        Lam = inv3(matmul(JMinv, J.T))
-        a = matmul(JMinv, G.reshape(-1, 1))  # J M⁻¹ G
-        return Lam, matmul(Lam, a)[:, 0]
+        Minv = inv3(M)
+        JMinv, JMJt, a, g = np.zeros((3, 3)), np.zeros((3, 3)), np.zeros(3), np.zeros(3)
+        for i in range(3):
+            for j in range(3):
+                for k in range(3):
+                    JMinv[i, j] += J[i, k] * Minv[k, j]
+        for i in range(3):
+            for j in range(3):
+                for k in range(3):
+                    JMJt[i, j] += JMinv[i, k] * J[j, k]
+            for k in range(3):
+                a[i] += JMinv[i, k] * G[k]  # J M⁻¹ G
+        Lam = inv3(JMJt)
+        for i in range(3):
+            for k in range(3):
+                g[i] += Lam[i, k] * a[k]
+        return Lam, g
     MinvJt = spd_solve(M, np.ascontiguousarray(J.T))
     Lam = spd_solve(matmul(J, MinvJt), np.eye(J.shape[0]))
     a = matmul(MinvJt, G.reshape(-1, 1), True)  # J M⁻¹ G
@@ -119,14 +151,17 @@ def task_space_torque(J, Lam, grav, x, xd, x_tgt, F_ref, phi, kp_sw, kd_sw, kp_s
     feet x, ẋ, targets and F_ref (2, 3) and φ (2,). Hip yaw and foot get 0 here.
     """
     tau = np.zeros(10)
+    a, f = np.empty(3), np.empty(3)  # plain loops: no BLAS call for 3 × 3 (its overhead dominates)
     for k in range(2):
-        e = x_tgt[k] - x[k]
-        f_sw = Lam[k] @ (kp_sw * e - kd_sw * xd[k]) + grav[k]
-        f_st = kp_st * e - kd_st * xd[k] - F_ref[k]
-        f = phi[k] * f_st + (1.0 - phi[k]) * f_sw
-        Jk = np.ascontiguousarray(J[k])
+        for r in range(3):
+            e = x_tgt[k, r] - x[k, r]
+            a[r] = kp_sw[r] * e - kd_sw[r] * xd[k, r]  # ẍ_des
+            f[r] = kp_st[r] * e - kd_st[r] * xd[k, r] - F_ref[k, r]  # f_st
+        for r in range(3):
+            f_sw = Lam[k, r, 0] * a[0] + Lam[k, r, 1] * a[1] + Lam[k, r, 2] * a[2] + grav[k, r]
+            f[r] = phi[k] * f[r] + (1.0 - phi[k]) * f_sw
         for n in range(3):
-            tau[5 * k + TASK_MOTORS[n]] = Jk[0, n] * f[0] + Jk[1, n] * f[1] + Jk[2, n] * f[2]
+            tau[5 * k + TASK_MOTORS[n]] = J[k, 0, n] * f[0] + J[k, 1, n] * f[1] + J[k, 2, n] * f[2]
     return tau
 
 

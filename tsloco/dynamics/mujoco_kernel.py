@@ -18,7 +18,7 @@ import mujoco
 import numpy as np
 from numba import njit
 
-from tsloco.controllers.kernels import TASK_MOTORS, dependent_map, leg_operational_space, matmul
+from tsloco.controllers.kernels import TASK_MOTORS, dependent_map_into, leg_operational_space
 from tsloco.dynamics.core import Partition
 from tsloco.dynamics.mujoco_backend import GRAVITY, loop_equalities
 from tsloco.robot import RobotIndex, check_frame, yaw_wxyz
@@ -183,6 +183,7 @@ def leg_task_dynamics(qpos, qvel, M, xpos, xmat, xanchor, xaxis, site_xpos, subt
     Jc = np.empty((6, na))
     Gam = np.zeros((na, nt))
     M_leg, G_leg, J_site = np.zeros((nt, nt)), np.zeros(nt), np.empty((3, n))
+    J_w, v, dp = np.empty((3, nt)), np.empty(3), np.empty(3)
     for k in range(2):
         dofs = leg_dofs[k]
         for c in range(n):
@@ -192,11 +193,10 @@ def leg_task_dynamics(qpos, qvel, M, xpos, xmat, xanchor, xaxis, site_xpos, subt
             _world_point(xpos, xmat, loop_body[k, s, 1], loop_anchor[k, s, 1], p2)
             _point_jac_into(Jc, 3 * s, p1, loop_body[k, s, 0], dofs, act, axes, anchors, anc, 1.0)
             _point_jac_add(Jc, 3 * s, p2, loop_body[k, s, 1], dofs, act, axes, anchors, anc, -1.0)
-        D = dependent_map(np.ascontiguousarray(Jc[:, nt:]), np.ascontiguousarray(Jc[:, :nt]))
         Gam[:] = 0.0
         for i in range(nt):
             Gam[i, i] = 1.0
-        Gam[nt:] = D
+        dependent_map_into(Jc, nt, Gam[nt:])
         # M_leg = Γᵀ M Γ and G_leg = Γᵀ G over the active dofs
         M_leg[:] = 0.0
         G_leg[:] = 0.0
@@ -216,15 +216,19 @@ def leg_task_dynamics(qpos, qvel, M, xpos, xmat, xanchor, xaxis, site_xpos, subt
                             M_leg[u, w] += gu * Gam[j, w]
         p = site_xpos[foot_site[k]]
         _point_jac_into(J_site, 0, p, foot_body[k], dofs, full, axes, anchors, anc, 1.0)
-        J_w = np.zeros((3, nt))
+        J_w[:] = 0.0
         for i in range(na):
             for r in range(3):
                 for u in range(nt):
                     J_w[r, u] += J_site[r, act[i]] * Gam[i, u]
-        J_leg = matmul(R_h, J_w, True)
+        J_leg = J_out[k]  # R_hᵀ J_w
+        for r in range(3):
+            for u in range(nt):
+                J_leg[r, u] = R_h[0, r] * J_w[0, u] + R_h[1, r] * J_w[1, u] + R_h[2, r] * J_w[2, u]
         Lam, grav = leg_operational_space(J_leg, M_leg, G_leg)
-        dp = p - xpos[pelvis]
-        v = np.zeros(3)
+        for r in range(3):
+            dp[r] = p[r] - xpos[pelvis, r]
+            v[r] = 0.0
         for c in range(n):
             for r in range(3):
                 v[r] += J_site[r, c] * qvel[dofs[c]]
@@ -232,7 +236,7 @@ def leg_task_dynamics(qpos, qvel, M, xpos, xmat, xanchor, xaxis, site_xpos, subt
             v[0] += w_pel[1] * dp[2] - w_pel[2] * dp[1]
             v[1] += w_pel[2] * dp[0] - w_pel[0] * dp[2]
             v[2] += w_pel[0] * dp[1] - w_pel[1] * dp[0]
-        J_out[k], L_out[k], g_out[k] = J_leg, Lam, grav
+        L_out[k], g_out[k] = Lam, grav
         for r in range(3):
             for c in range(3):
                 x_out[k, r] += R_h[c, r] * dp[c]

@@ -223,6 +223,7 @@ class TslocoRunner(OnPolicyRunner):
                 rew = self.logger.rewbuffer
                 row = {"iteration": it + 1, "samples": self.samples, "wall_time_s": round(self.wall_time, 3),
                        "iteration_time_s": round(collect + learn, 3), "samples_per_s": round(n / (collect + learn), 1),
+                       "collect_time_s": round(collect, 3), "learn_time_s": round(learn, 3),
                        "mean_reward": statistics.mean(rew) if rew else float("nan"),
                        "mean_episode_length": statistics.mean(self.logger.lenbuffer) if rew else float("nan"),
                        "mean_step_reward": float(np.mean(step_rewards)),
