@@ -1,11 +1,13 @@
 """rerun recordings (issue 6): rollout.rrd read back against the rollout table, and
-train.rrd's scalars against metrics.csv, its 3D rollouts, resume."""
+train.rrd's scalars against metrics.csv, its 3D rollouts, resume; train.rrd's
+blueprint (issue 12)."""
 
 import csv
 import os
 import pathlib
 import subprocess
 import sys
+import uuid
 
 import numpy as np
 import pytest
@@ -24,6 +26,38 @@ def read_rrd(path):
     for c in RrdReader(str(path)).stream().to_chunks():
         out.setdefault(c.entity_path, []).append(c.to_record_batch())
     return out
+
+
+def read_blueprint(path):
+    """The newest blueprint store of an .rrd (the one the viewer opens on), as
+    {"views": [(class, name, origin)], "tabs": [names of the root's children], "active_tab": name,
+    "timeline": str, "visible_series": {overridden entity: [bool]}}."""
+    from rerun.chunk import RrdReader
+
+    reader = RrdReader(str(path))
+    stores = [list(reader.stream(store=b).to_chunks()) for b in reader.blueprints()]
+    assert stores, f"{path} holds no blueprint"
+    def sent(chunks):  # when a blueprint store was logged
+        return max(max(rb.column("log_time").to_pylist()) for c in chunks
+                   if "log_time" in (rb := c.to_record_batch()).schema.names)
+
+    chunks = max(stores, key=sent)
+    comp = {}
+    for c in chunks:
+        rb = c.to_record_batch()
+        comp.setdefault(c.entity_path, {}).update({n: rb.column(n).to_pylist()[-1]
+                                                   for n in rb.schema.names if ":" in n})
+    one = lambda v: v[0] if v else None  # noqa: E731 - a mono component's value
+    views = [tuple(one(v[f"ViewBlueprint:{k}"]) for k in ("class_identifier", "display_name", "space_origin"))
+             for v in comp.values() if "ViewBlueprint:space_origin" in v]
+    root = comp[f"/container/{uuid.UUID(bytes=bytes(one(comp['/viewport']['ViewportBlueprint:root_container'])))}"]
+    label = {f"container/{e.rsplit('/', 1)[1]}": one(v.get("ContainerBlueprint:display_name"))
+             for e, v in comp.items() if e.startswith("/container/")}
+    visible = {e.split("/overrides/")[1].rsplit("/visualizers/", 1)[0]: v["SeriesLines:visible_series"]
+               for e, v in comp.items() if "SeriesLines:visible_series" in v}
+    return {"views": views, "tabs": [label.get(k) for k in root["ContainerBlueprint:contents"]],
+            "active_tab": label.get(one(root.get("ContainerBlueprint:active_tab"))),
+            "timeline": one(comp["/time_panel"]["TimePanelBlueprint:timeline"]), "visible_series": visible}
 
 
 def column(batches, name):
@@ -121,6 +155,7 @@ def test_train_rrd_scalars_rollouts_and_resume(tmp_path):
     assert {"sim_time", "step", "iteration"} <= set(pelvis[0].schema.names)
     assert set(pelvis[0].column("iteration").to_pylist()) == {2}
     assert not any(e.startswith("/rollouts/it_000001") for e in ents)
+    _check_train_blueprint(run / "train.rrd", rollouts=[2])
     # resume: the previous file's content is kept, new iterations appended
     rec = TrainingRecorder(str(run))
     rec.log_metrics({**{k: float(v) for k, v in rows[-1].items()}, "iteration": 3, "samples": 120})
@@ -128,6 +163,10 @@ def test_train_rrd_scalars_rollouts_and_resume(tmp_path):
     ents = read_rrd(run / "train.rrd")
     assert sorted(column(ents["/metrics/step_reward"], "iteration")) == [1, 2, 3]
     assert "/rollouts/it_000002/world/robot/cassie-pelvis" in ents and not os.path.exists(run / "train.rrd.prev")
+    _check_train_blueprint(run / "train.rrd", rollouts=[2])  # a resumed run keeps the blueprint
+    # resuming from the checkpoint of iteration 1 drops the later rollout, and its tab
+    TrainingRecorder(str(run), resume_iteration=1).close()
+    _check_train_blueprint(run / "train.rrd", rollouts=[])
     # an unreadable train.rrd (e.g. a killed run): its scalars are rebuilt from metrics.csv
     crashed = tmp_path / "crashed"
     crashed.mkdir()
@@ -138,3 +177,19 @@ def test_train_rrd_scalars_rollouts_and_resume(tmp_path):
     assert column(read_rrd(crashed / "train.rrd")["/metrics/return"], "iteration") == [1, 2]
     with pytest.raises(ValueError, match="rerun_rollout_every must be >= 0"):
         TrainingRecorder(str(tmp_path), rollout_every=-1)
+
+
+def _check_train_blueprint(path, rollouts):
+    """train.rrd opens on its learning curves (samples), the eleven terms, losses, throughput; a tab per rollout."""
+    bp = read_blueprint(path)
+    assert bp["timeline"] == "samples"
+    assert bp["tabs"] == ["learning curves", "optimizer", *[f"it {it}" for it in rollouts]]
+    assert bp["active_tab"] == "learning curves"
+    origins = {o for cls, _, o in bp["views"] if cls == "TimeSeries"}
+    assert {f"metrics/{g}" for g in ("return", "episode_length", "fall_rate", "speed_error", "step_reward", "loss",
+                                     "throughput")} <= origins
+    assert sorted(o for cls, _, o in bp["views"] if cls == "3D") == [f"rollouts/it_{it:06d}/world" for it in rollouts]
+    batches = read_rrd(path)["/metrics/step_reward"]
+    names = [b.column("SeriesLines:names").to_pylist()[0] for b in batches if "SeriesLines:names" in b.schema.names][0]
+    shown = [n for n, v in zip(names, bp["visible_series"]["metrics/step_reward"]) if v]
+    assert shown == [f"r_{t}" for t in TERMS]

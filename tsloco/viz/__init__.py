@@ -10,7 +10,10 @@ open it with ``rerun <file>.rrd``. Modules:
   ``sim_time`` and ``step``;
 * :mod:`tsloco.viz.training` — ``train.rrd``: every iteration's metrics on the time
   lines ``iteration`` and ``samples``, and every k iterations one 3D evaluation
-  episode under ``rollouts/it_<k>``.
+  episode under ``rollouts/it_<k>``; its blueprint opens on the learning curves;
+* :mod:`tsloco.viz.browse` — ``python -m tsloco.viz.browse <run or sweep dirs…>``: the
+  runs' metrics.csv curves overlaid in one ``.rrd``, with the mean ± std over seeds per
+  action space and their eval rollouts as tabs (issue 12).
 """
 
 from tsloco.viz.rollout import log_episode, open_recording

@@ -19,6 +19,16 @@ read at all, all scalars come from ``metrics.csv`` (its 3D rollouts are then los
 with a warning). Resuming from a checkpoint (``resume_iteration``): the scalars all
 come from ``metrics.csv`` (already cut back to the checkpoint) and 3D rollouts of
 later iterations are dropped, so nothing past the checkpoint survives.
+
+Blueprint (:func:`training_blueprint`, issue 12): the file opens on its learning
+curves against ``samples`` — a tab "learning curves" with mean episode reward, mean
+episode length, fall rate and mean speed error, the eleven ``r_<term>`` series, the
+losses and the throughput; a tab "optimizer" with action σ, learning rate, counts and
+times; then one tab per 3D rollout (``it <N>``: the scene, its plots and summary;
+switch the time line to ``sim_time`` to play it). The blueprint is sent when the
+file is opened (a resumed run's rollouts included), again once the series names are
+known (to hide ``mean_step_reward`` among the terms) and after every rollout; the
+viewer opens on the last one.
 """
 
 from __future__ import annotations
@@ -30,6 +40,7 @@ import warnings
 
 import numpy as np
 import rerun as rr
+import rerun.blueprint as rrb
 
 from tsloco.viz.rollout import log_episode, open_recording
 
@@ -39,9 +50,14 @@ GROUPS = {"mean_reward": "return", "mean_episode_length": "episode_length", "mea
           "fall_rate": "fall_rate", "tilt_rate": "fall_rate", "mean_speed_error": "speed_error", "episodes": "counts",
           "nan_actions": "counts", "diverged": "counts", "action_std": "action_std",
           "learning_rate": "learning_rate", "samples_per_s": "throughput", "wall_time_s": "time",
-          "iteration_time_s": "time"}
+          "iteration_time_s": "time", "collect_time_s": "time", "learn_time_s": "time"}
 TIME_LINES = ("iteration", "samples")
 FLUSH_ROWS, FLUSH_SECONDS = 20, 300.0  # buffered scalars are written every 20 iterations or 5 minutes
+# the blueprint's views of metrics/<group>: (group, title), the headline curves first
+CURVES = (("return", "mean episode reward"), ("episode_length", "mean episode length"), ("fall_rate", "fall rate"),
+          ("speed_error", "mean speed error (m/s)"))
+OPTIMIZER = (("action_std", "action σ"), ("learning_rate", "learning rate"), ("counts", "episodes, NaN actions, "
+             "divergences"), ("time", "times (s)"), ("other", "other"))
 
 
 def metric_group(name: str) -> str:
@@ -51,6 +67,47 @@ def metric_group(name: str) -> str:
     if name.startswith("loss_"):
         return "loss"
     return GROUPS.get(name, "other")
+
+
+def episode_tab(prefix: str, name: str, summary: bool = False) -> rrb.Horizontal:
+    """One rollout (``log_episode``'s layout under ``prefix``) as a tab: 3D scene, plots, summary text."""
+    plots = [rrb.TimeSeriesView(origin=f"{prefix}/plots/{k}", name=k)
+             for k in ("base_vx", "base_z", "phi", "grf_z", "reward", "action")]
+    right = [rrb.TextDocumentView(origin=f"{prefix}/summary", name="summary")] if summary else []
+    return rrb.Horizontal(rrb.Spatial3DView(origin=f"{prefix}/world", name="3D"), rrb.Vertical(*plots[:3]),
+                          rrb.Vertical(*right, *plots[3:], row_shares=[1, 3, 3, 3] if summary else None),
+                          column_shares=[3, 2, 2], name=name)
+
+
+def curve_view(origin: str, name: str, **kw) -> rrb.TimeSeriesView:
+    """A time series view whose x axis spans the whole time line (the viewer's default is a window
+    around the time cursor)."""
+    everything = rr.TimeRange(start=rrb.TimeRangeBoundary.infinite(), end=rrb.TimeRangeBoundary.infinite())
+    return rrb.TimeSeriesView(origin=origin, name=name, axis_x=rrb.TimeAxis(view_range=everything), **kw)
+
+
+def training_blueprint(step_reward_names: list[str] | None = None, rollouts=()) -> rrb.Blueprint:
+    """``train.rrd``'s layout: the learning curves on ``samples``, then one tab per rollout iteration.
+
+    ``step_reward_names``: the series of ``metrics/step_reward`` in order (when known, the
+    terms view hides ``mean_step_reward``).
+    """
+    def view(group, title, **kw):
+        return curve_view(f"metrics/{group}", title, **kw)
+
+    terms = {}
+    if step_reward_names:
+        terms["overrides"] = {"metrics/step_reward": rr.SeriesLines.from_fields(
+            visible_series=[n.startswith("r_") for n in step_reward_names]).visualizer()}
+    curves = rrb.Vertical(rrb.Horizontal(*(view(g, t) for g, t in CURVES)),
+                          rrb.Horizontal(view("step_reward", "reward terms r_<term> (unweighted)", **terms),
+                                         view("loss", "losses"), view("throughput", "samples / s"),
+                                         column_shares=[2, 1, 1]), row_shares=[1, 1], name="learning curves")
+    optimizer = rrb.Grid(*(view(g, t) for g, t in OPTIMIZER), name="optimizer")
+    tabs = [episode_tab(f"rollouts/it_{it:06d}", f"it {it}", summary=True) for it in sorted(set(rollouts))]
+    return rrb.Blueprint(rrb.Tabs(curves, optimizer, *tabs, active_tab=0),
+                         rrb.TimePanel(timeline="samples", play_state="paused", state="collapsed"),
+                         rrb.BlueprintPanel(state="collapsed"), rrb.SelectionPanel(state="collapsed"))
 
 
 class TrainingRecorder:
@@ -74,7 +131,9 @@ class TrainingRecorder:
         if old is not None and resume_iteration is not None:
             old = [c for c in old if not c.entity_path.startswith("/metrics/")
                    and self._rollout_iteration(c.entity_path) <= resume_iteration]
-        self.rec = open_recording(self.path, "tsloco_train", recording_id=os.path.basename(os.path.abspath(run_dir)))
+        self._rollouts = sorted({i for c in old or [] if (i := self._rollout_iteration(c.entity_path)) >= 0})
+        self.rec = open_recording(self.path, "tsloco_train", recording_id=os.path.basename(os.path.abspath(run_dir)),
+                                  blueprint=training_blueprint(rollouts=self._rollouts))
         if old is not None:
             self.rec.send_chunks(old)
         if resumed:
@@ -154,11 +213,16 @@ class TrainingRecorder:
                 self._series.setdefault(metric_group(name), []).append(name)
             for group, names in self._series.items():
                 self.rec.log(f"metrics/{group}", rr.SeriesLines(names=names), static=True)
+            self.send_blueprint()
         times = [rr.TimeColumn("iteration", sequence=[r[0] for r in rows]),
                  rr.TimeColumn("samples", sequence=[r[1] for r in rows])]
         for group, names in self._series.items():
             vals = np.array([[r[2].get(n, np.nan) for n in names] for r in rows], float)
             self.rec.send_columns(f"metrics/{group}", indexes=times, columns=rr.Scalars.columns(scalars=vals))
+
+    def send_blueprint(self) -> None:
+        """(Re)send :func:`training_blueprint` for the series and rollouts logged so far."""
+        self.rec.send_blueprint(training_blueprint((self._series or {}).get("step_reward"), self._rollouts))
 
     def __call__(self, runner, row: dict) -> None:
         self.log_metrics(row)
@@ -195,6 +259,8 @@ class TrainingRecorder:
         self.rec.log(f"rollouts/it_{iteration:06d}/summary", rr.TextDocument(
             f"iteration {iteration}: {ep.steps} steps, {'fell' if ep.terminated[-1] else 'time-out'}, "
             f"mean reward {np.mean(ep.reward):.3f} at {self.speed} m/s"), static=True)
+        self._rollouts.append(iteration)
+        self.send_blueprint()
         return ep
 
     def close(self) -> None:
