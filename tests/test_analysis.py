@@ -244,3 +244,32 @@ def test_reproduce_on_trained_runs(trained, tmp_path, capsys):
     with pytest.raises(SystemExit):
         reproduce.main([])
     assert "--quick" in capsys.readouterr().err
+
+
+# --- episode ends ----------------------------------------------------------------------------
+@pytest.mark.parametrize("override, end, steps", [
+    ("env.episode_steps=4", "time_out", 4),      # nothing falls in 0.1 s
+    ("env.fall_height=2.0", "height", 1),        # the pelvis is always below 2 m
+    ("env.max_tilt_deg=0.001", "tilt", 1),       # the initial angular-velocity disturbance tilts it
+])
+def test_episode_ends_classifies_how_episodes_end(tmp_path, override, end, steps):
+    from analysis import episode_ends
+
+    res = episode_ends.main(["--policy", "zero", "--action", "task", "--episodes", "4", "--override", override,
+                             "--override", "reference=standing", "--out", str(tmp_path)])
+    df = pd.read_csv(tmp_path / "episodes.csv")
+    assert len(df) == 4 and (df["end"] == end).all() and (df["steps"] == steps).all()
+    assert res["all"][f"end_{end}"] == 4 and res["frame"] == "pelvis"
+    assert json.load(open(tmp_path / "summary.json"))["all"]["mean_steps"] == steps
+
+
+def test_episode_ends_leg_geoms_and_bad_policy(capsys):
+    from analysis import episode_ends
+    from tsloco.model import build_model
+
+    m = build_model("floor")
+    left, right = episode_ends._leg_geoms(m)
+    assert left.sum() > 0 and right.sum() > 0 and not (left & right).any()
+    with pytest.raises(SystemExit):
+        episode_ends.main(["--policy", "/nonexistent/run"])
+    assert "error: --policy: checkpoint /nonexistent/run does not exist" in capsys.readouterr().err

@@ -49,8 +49,8 @@ def test_pretrained_name_in_eval_export_and_analysis(library, tmp_path, monkeypa
     assert len(df) == 4 and os.path.isfile(os.path.join(out, "rollouts.parquet"))
     doc = export("pretrained:tiny", onnx=False)
     assert doc["out_dir"] == str(tmp_path / "outputs" / "pretrained" / "tiny" / "export" / "it2")
-    sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(__file__)), "analysis"))
-    from common import find_runs
+    sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    from analysis.common import find_runs
 
     assert find_runs(["pretrained:tiny"]) == [str(root / "tiny")]
     assert sorted(p for p in root.rglob("*")) == before  # nothing written into the library
