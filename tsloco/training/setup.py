@@ -52,7 +52,8 @@ def reference_table(cfg):
         return table, table
     from tsloco.references import load_library
 
-    lib = load_library(path=r.get("path"), phi_ramp=r.get("phi_ramp"), swing_height=r.get("swing_height"))
+    lib = load_library(path=r.get("path"), phi_ramp=r.get("phi_ramp"), swing_height=r.get("swing_height"),
+                       robot_mass=r.get("robot_mass"))
     return RefTable.from_library(lib), lib
 
 
