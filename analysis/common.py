@@ -141,17 +141,12 @@ def run_info(run: str) -> dict:
 
 
 def load_metrics(run: str, required=("iteration", "samples", "wall_time_s", "mean_reward")) -> pd.DataFrame:
-    path = os.path.join(run, "metrics.csv")
+    from tsloco.training.run_files import MetricsError, read_metrics
+
     try:
-        df = pd.read_csv(path)
-    except (OSError, pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
-        raise AnalysisError(f"{path}: cannot read ({exc})") from None
-    missing = [c for c in required if c not in df.columns]
-    if missing:
-        raise AnalysisError(f"{path}: missing columns {', '.join(missing)}")
-    if df.empty:
-        raise AnalysisError(f"{path}: no iterations")
-    return df.sort_values("iteration").reset_index(drop=True)
+        return read_metrics(run, required)
+    except MetricsError as exc:
+        raise AnalysisError(str(exc)) from None
 
 
 # --- outputs --------------------------------------------------------------------------

@@ -2,7 +2,6 @@
 one series per run plus the mean ± std per action space (aligned on samples), colours
 by action space, eval rollouts as tabs, the blueprint; bad input in one line."""
 
-import os
 import shutil
 import subprocess
 import sys

@@ -49,6 +49,27 @@ class CheckpointError(FileNotFoundError):
     pass
 
 
+class MetricsError(ValueError):
+    """A run's metrics.csv is missing, unreadable, empty or lacks a needed column."""
+
+
+def read_metrics(run_dir: str, required=("iteration", "samples")):
+    """A run's ``metrics.csv`` as a DataFrame sorted by iteration (clear errors otherwise)."""
+    import pandas as pd
+
+    path = os.path.join(run_dir, "metrics.csv")
+    try:
+        df = pd.read_csv(path)
+    except (OSError, pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
+        raise MetricsError(f"{path}: cannot read ({exc})") from None
+    missing = [c for c in required if c not in df.columns]
+    if missing:
+        raise MetricsError(f"{path}: missing columns {', '.join(missing)}")
+    if df.empty:
+        raise MetricsError(f"{path}: no iterations")
+    return df.sort_values("iteration").reset_index(drop=True)
+
+
 def resolve_checkpoint(path: str) -> tuple[str, str]:
     """(run_dir, checkpoint file) from a run directory, a .pt file or ``pretrained:<name>``
     (a policy shipped with the package, :mod:`tsloco.policies`); clear errors otherwise."""

@@ -99,16 +99,12 @@ def load_run(path: str) -> Run:
     """A run's metrics, action space and seed (``.hydra/config.yaml``) and eval rollouts."""
     from omegaconf import OmegaConf
 
-    csv_path = os.path.join(path, "metrics.csv")
+    from tsloco.training.run_files import MetricsError, read_metrics
+
     try:
-        df = pd.read_csv(csv_path)
-    except (OSError, pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
-        raise BrowseError(f"{csv_path}: cannot read ({exc})") from None
-    missing = [c for c in TIME_LINES if c not in df.columns]
-    if missing:
-        raise BrowseError(f"{csv_path}: missing columns {', '.join(missing)}")
-    if df.empty:
-        raise BrowseError(f"{csv_path}: no iterations")
+        df = read_metrics(path, TIME_LINES)
+    except MetricsError as exc:
+        raise BrowseError(str(exc)) from None
     cfg_path = os.path.join(path, ".hydra", "config.yaml")
     if not os.path.isfile(cfg_path):
         raise BrowseError(f"{path}: no .hydra/config.yaml (cannot tell its action space and seed)")
@@ -120,8 +116,7 @@ def load_run(path: str) -> Run:
     tags = sorted(os.listdir(eval_dir)) if os.path.isdir(eval_dir) else []
     rollouts = [(t, os.path.join(eval_dir, t, "rollout.rrd")) for t in tags
                 if os.path.isfile(os.path.join(eval_dir, t, "rollout.rrd"))]
-    return Run(path, str(action), int(cfg.get("seed", 0)), df.sort_values("iteration").reset_index(drop=True),
-               rollouts=rollouts)
+    return Run(path, str(action), int(cfg.get("seed", 0)), df, rollouts=rollouts)
 
 
 def name_runs(runs: list[Run]) -> list[Run]:
