@@ -46,7 +46,7 @@ def test_same_seed_gives_identical_first_iteration(tmp_path):
     for name in ("a", "b"):
         _train([*TINY, "action=joint", "seed=7", f"hydra.run.dir={tmp_path / name}"], tmp_path)
         rows.append(_rows(tmp_path / name)[0])
-    skip = {"wall_time_s", "iteration_time_s", "samples_per_s"}
+    skip = {"wall_time_s", "iteration_time_s", "samples_per_s", "collect_time_s", "learn_time_s"}
     assert {k: v for k, v in rows[0].items() if k not in skip} == {k: v for k, v in rows[1].items() if k not in skip}
     _train([*TINY, "action=joint", "seed=8", f"hydra.run.dir={tmp_path / 'c'}"], tmp_path)
     assert _rows(tmp_path / "c")[0]["mean_step_reward"] != rows[0]["mean_step_reward"]

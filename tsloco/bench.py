@@ -209,9 +209,37 @@ def _train_samples_per_s(action: str, iterations: int = 4) -> dict:
         import pandas as pd
 
         df = pd.read_csv(os.path.join(tmp, "metrics.csv")).iloc[1:]
+        breakdown = _profile_iteration(runner)
     return {"samples_per_s": statistics.median(df["samples_per_s"]),
             "collect_s": statistics.median(df["collect_time_s"]), "learn_s": statistics.median(df["learn_time_s"]),
-            "num_envs": int(cfg.env.num_envs), "iterations": iterations}
+            "num_envs": int(cfg.env.num_envs), "iterations": iterations, "breakdown": breakdown}
+
+
+# where one training iteration's time goes: (label, module file suffix, function name)
+PARTS = (("env stepping (2 kHz loop)", "tsloco/loop.py", "run"),
+         ("observation", "tsloco/env/cassie_env.py", "_observe"),
+         ("resets (initial states)", "tsloco/env/cassie_env.py", "_reset_env"),
+         ("rewards", "tsloco/env/rewards.py", "reward_terms"),
+         ("policy inference", "rsl_rl/algorithms/ppo.py", "act"),
+         ("PPO bookkeeping", "rsl_rl/algorithms/ppo.py", "process_env_step"),
+         ("PPO update", "rsl_rl/algorithms/ppo.py", "update"))
+
+
+def _profile_iteration(runner) -> dict:
+    """Seconds per part of one more iteration, from ``cProfile`` cumulative times (profiling
+    adds a little to the Python-heavy parts); ``total`` is the whole iteration."""
+    import cProfile
+    import pstats
+
+    prof = cProfile.Profile()
+    t = time.perf_counter()
+    prof.runcall(runner.learn, 1)
+    total = time.perf_counter() - t
+    stats = pstats.Stats(prof).stats
+    out = {"total": total}
+    for label, suffix, name in PARTS:
+        out[label] = sum(v[3] for (f, _, fn), v in stats.items() if fn == name and f.endswith(suffix))
+    return out
 
 
 def run(reps: int = 5, envs: int = 32, threads: int | None = None, train: bool = True) -> dict:
@@ -235,6 +263,7 @@ def run(reps: int = 5, envs: int = 32, threads: int | None = None, train: bool =
             out[f"train_samples_per_s_{action}"] = t["samples_per_s"]
             out[f"train_ratio_{action}"] = t["samples_per_s"] / out["bare_all_cores_steps_per_s"]
             out[f"train_collect_s_{action}"], out[f"train_learn_s_{action}"] = t["collect_s"], t["learn_s"]
+            out[f"train_breakdown_s_{action}"] = t["breakdown"]
     out["task_pinocchio_steps_per_s"] = _pinocchio()
     out["task_python_loop_compiled_controller_steps_per_s"] = _python_loop_compiled_controller()
     out["task_python_loop_numpy_steps_per_s"] = _python_loop_numpy()
@@ -278,6 +307,16 @@ def main(argv=None) -> None:
                         f"learn {res[f'train_learn_s_{action}']:.1f} s per iteration)",
                         f"{res[f'train_samples_per_s_{action}']:.0f}", f"{res[f'train_ratio_{action}']:.2f} (all cores)")
     Console().print(tab)
+    for action in ("task", "joint"):
+        b = res.get(f"train_breakdown_s_{action}")
+        if b:
+            parts = Table(title=f"one training iteration, {action} space (cProfile, s)")
+            for col in ("part", "s", "share"):
+                parts.add_column(col)
+            for label, _, _ in PARTS:
+                parts.add_row(label, f"{b[label]:.2f}", f"{b[label] / b['total']:.0%}")
+            parts.add_row("whole iteration", f"{b['total']:.2f}", "100%")
+            Console().print(parts)
 
 
 if __name__ == "__main__":
