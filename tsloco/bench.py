@@ -187,7 +187,7 @@ def _bare_all_cores(loop: BatchLoop, ctrl: np.ndarray, n: int, threads: int, rep
     return n * STEPS / best
 
 
-def _train_samples_per_s(action: str, iterations: int = 4) -> dict:
+def _train_samples_per_s(action: str, iterations: int = 4, workers: int | None = None) -> dict:
     """Samples/s of the real training loop (env + policy + PPO update), iterations after the first."""
     import statistics
     import tempfile
@@ -200,7 +200,8 @@ def _train_samples_per_s(action: str, iterations: int = 4) -> dict:
     from tsloco.training.setup import make_env, ppo_config
 
     with initialize_config_dir(config_dir=CONF_DIR, version_base=None):
-        cfg = compose("train", overrides=[f"action={action}", "log.rerun=false"])
+        cfg = compose("train", overrides=[f"action={action}", "log.rerun=false",
+                                          f"env.workers={'null' if workers is None else int(workers)}"])
     torch.set_num_threads(int(cfg.train.torch_threads))
     env = make_env(cfg)
     with tempfile.TemporaryDirectory() as tmp:
@@ -242,7 +243,8 @@ def _profile_iteration(runner) -> dict:
     return out
 
 
-def run(reps: int = 5, envs: int = 32, threads: int | None = None, train: bool = True) -> dict:
+def run(reps: int = 5, envs: int = 32, threads: int | None = None, train: bool = True,
+        train_workers=()) -> dict:
     threads = threads or os.cpu_count() or 1
     out = {}
     for action in ("task", "joint"):
@@ -264,6 +266,8 @@ def run(reps: int = 5, envs: int = 32, threads: int | None = None, train: bool =
             out[f"train_ratio_{action}"] = t["samples_per_s"] / out["bare_all_cores_steps_per_s"]
             out[f"train_collect_s_{action}"], out[f"train_learn_s_{action}"] = t["collect_s"], t["learn_s"]
             out[f"train_breakdown_s_{action}"] = t["breakdown"]
+            for w in train_workers:
+                out[f"train_samples_per_s_{action}_workers{w}"] = _train_samples_per_s(action, workers=w)["samples_per_s"]
     out["task_pinocchio_steps_per_s"] = _pinocchio()
     out["task_python_loop_compiled_controller_steps_per_s"] = _python_loop_compiled_controller()
     out["task_python_loop_numpy_steps_per_s"] = _python_loop_numpy()
@@ -278,8 +282,10 @@ def main(argv=None) -> None:
     ap.add_argument("--envs", type=int, default=32, help="environments for the all-cores figure")
     ap.add_argument("--threads", type=int, default=None, help="threads for the all-cores figure")
     ap.add_argument("--no-train", action="store_true", help="skip the training-loop figures (~1 min)")
+    ap.add_argument("--train-workers", type=int, nargs="*", default=[],
+                    help="also time training with these env.workers (e.g. 1: one of two runs side by side)")
     args = ap.parse_args(argv)
-    res = run(args.reps, args.envs, args.threads, train=not args.no_train)
+    res = run(args.reps, args.envs, args.threads, train=not args.no_train, train_workers=args.train_workers)
     if args.json:
         print(json.dumps(res))
         return
@@ -306,6 +312,10 @@ def main(argv=None) -> None:
             tab.add_row(f"training ({action}; collect {res[f'train_collect_s_{action}']:.1f} s + "
                         f"learn {res[f'train_learn_s_{action}']:.1f} s per iteration)",
                         f"{res[f'train_samples_per_s_{action}']:.0f}", f"{res[f'train_ratio_{action}']:.2f} (all cores)")
+        for w in args.train_workers:
+            key = f"train_samples_per_s_{action}_workers{w}"
+            if key in res:
+                tab.add_row(f"training ({action}, env.workers={w})", f"{res[key]:.0f}", "")
     Console().print(tab)
     for action in ("task", "joint"):
         b = res.get(f"train_breakdown_s_{action}")
