@@ -170,3 +170,31 @@ def test_missing_or_invalid_checkpoints_give_clear_errors(tmp_path, joint_run):
              check=False)
     assert r.returncode != 0 and "does not exist" in r.stderr and "Traceback" not in r.stderr
     assert not (tmp_path / "out").exists()
+
+
+def test_walking_report_applies_the_walking_bar():
+    """The bar on a table with known values: forward speed along the heading after 2 s,
+    falls, and the pelvis tilt from its quaternion."""
+    from tsloco.eval.walking import walking_report
+
+    t = np.arange(0, 4, 0.025)
+    rows = []
+    yaw = np.radians(30.0)
+    for ep, (cmd, v, tilt_deg, fell) in enumerate([(0.5, 0.6, 10.0, False), (0.5, 0.45, 5.0, False),
+                                                    (1.0, 1.0, 14.0, False)]):
+        half = np.radians(tilt_deg) / 2  # roll by tilt_deg, then yaw 30 deg: q = q_yaw * q_roll
+        qw, qx, qy, qz = (np.cos(yaw / 2) * np.cos(half), np.cos(yaw / 2) * np.sin(half),
+                          np.sin(yaw / 2) * np.sin(half), np.sin(yaw / 2) * np.cos(half))
+        vx = np.where(t >= 2.0, v, 0.0)  # nothing counts before the first 2 s
+        rows.append(pd.DataFrame({"episode": ep, "t": t, "cmd_vx": cmd, "base_vx": vx * np.cos(yaw),
+                                  "base_vy": vx * np.sin(yaw), "base_qw": qw, "base_qx": qx, "base_qy": qy,
+                                  "base_qz": qz, "terminated": np.r_[np.zeros(len(t) - 1, bool), [fell]]}))
+    rep = walking_report(pd.concat(rows, ignore_index=True))
+    assert rep["by_speed"]["0.50"]["speed_error"] == pytest.approx(0.075)  # mean of 0.1 and 0.05
+    assert rep["by_speed"]["1.00"]["speed_error"] == pytest.approx(0.0, abs=1e-12)
+    assert rep["max_tilt_deg"] == pytest.approx(14.0)
+    assert rep["walks"] and rep["falls"] == 0
+    rows[2]["terminated"] = True  # one fall in three episodes is more than 5 %
+    rep = walking_report(pd.concat(rows, ignore_index=True))
+    assert not rep["walks"] and not rep["no_fall_ok"] and rep["speed_ok"] and rep["tilt_ok"]
+    assert not walking_report(pd.concat(rows, ignore_index=True), max_tilt=12.0)["tilt_ok"]

@@ -61,6 +61,10 @@ def _eval(cfg: DictConfig) -> None:
     except (CheckpointError, EvalError) as exc:
         _cli_error(str(exc))
     n_ep = df["episode"].nunique() if len(df) else 0
+    if len(df):
+        from tsloco.eval.walking import format_report, walking_report
+
+        print(format_report(walking_report(df)))
     print(f"{len(df)} rows, {n_ep} episodes -> {out_dir}")
 
 

@@ -168,6 +168,7 @@ def _summary(ep, df) -> dict:
 def evaluate(cfg: DictConfig, out_dir: str):
     """Run the evaluation ``cfg`` (``conf/eval.yaml``) and write ``out_dir``; ``(DataFrame, out_dir)``."""
     from tsloco.eval.rollout import Kinematics, action_names, episode_table, load_actor, policy_fn, rollout
+    from tsloco.eval.walking import walking_report
     from tsloco.training.run_files import git_sha
     from tsloco.training.setup import make_env, ppo_config, reference_table
 
@@ -229,6 +230,7 @@ def evaluate(cfg: DictConfig, out_dir: str):
            "files": {"rollouts": "rollouts.parquet", "rerun": "rollout.rrd" if rrd else None},
            "rows": len(df), "written": time.strftime("%Y-%m-%dT%H:%M:%S"), **git_sha(),
            "episodes": [_summary(ep, df) for ep in episodes],
+           "walking": walking_report(df) if len(df) else None,
            "config": OmegaConf.to_container(base, resolve=True)}
     OmegaConf.save(OmegaConf.create(doc), os.path.join(out_dir, "eval.yaml"))
     return df, out_dir
