@@ -172,3 +172,19 @@ def test_env_config_is_validated():
         EnvConfig(max_tilt_deg=-1.0)
     with pytest.raises(ValueError, match="unknown task-space frame 'world'; valid: heading, pelvis"):
         EnvConfig(task_frame="world")
+
+
+def test_compiled_observation_is_the_estimated_state(standing):
+    """The compiled observation against tsloco.robot.read_state (the estimator read-out)."""
+    from tsloco.robot import read_state
+
+    env = CassieVecEnv("task", standing, EnvConfig(num_envs=3, workers=1, speed_range=(0.2, 1.8)), seed=2)
+    rng = np.random.default_rng(1)
+    env.step_numpy(rng.uniform(-0.2, 0.2, (3, 10)))
+    obs = env.observation_array()
+    for e, d in enumerate(env.loop.datas):
+        est = read_state(env.loop.m, d, env.loop.idx)
+        ph = 2 * np.pi * env.loop.phase[e]
+        expect = np.concatenate([[env.loop.speed[e]], d.qvel[0:6], d.qpos[3:7], est.motor_pos, est.motor_vel,
+                                 est.passive_pos, est.passive_vel, est.foot_pos.ravel(), [np.sin(ph), np.cos(ph)]])
+        np.testing.assert_allclose(obs[e], expect, rtol=0, atol=1e-12)

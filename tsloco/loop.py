@@ -36,7 +36,7 @@ from numba.extending import intrinsic
 from tsloco.actuator import ActuatorConfig
 from tsloco.controllers.gains import Gains
 from tsloco.controllers.kernels import actuate, joint_pd_torque, orientation_torque, task_space_torque
-from tsloco.dynamics.mujoco_kernel import LegLayout, leg_task_dynamics
+from tsloco.dynamics.mujoco_kernel import LegLayout, heading_from_quat, leg_task_dynamics
 from tsloco.model import SimVariant, build_model
 from tsloco.env.features import FREF, GRF, N_FEATURES, accumulate_features
 from tsloco.reference_table import BASE_VX, BASE_VZ, BASE_Z, F_REF, PHI, Q_MOTOR, X_REF, RefTable, interp_ref
@@ -185,6 +185,40 @@ def _run(n_ticks, m_ptr, d_ptr, f_ptr, dims, M_buf, task, residual, theta_ref, s
         _mj_kinematics(m_ptr, d_ptr[e])  # positions (sites) consistent with the final qpos
 
 
+@njit(cache=True)
+def _observe(obs, f_ptr, dims, speed, phase, motor_q, motor_d, passive_q, passive_d, foot_site, pelvis):
+    """The policy's observation of every simulation, compiled (layout: tsloco.env.cassie_env):
+    v_cmd, base linear/angular velocity, quaternion, motor and passive encoders, feet relative
+    to the pelvis in the heading frame, sin/cos of 2π·phase."""
+    nq, nv, nbody, nsite = dims[0], dims[1], dims[3], dims[5]
+    for e in range(obs.shape[0]):
+        qpos = numba.carray(_as_ptr(f_ptr[e, 0]), (nq,))
+        qvel = numba.carray(_as_ptr(f_ptr[e, 1]), (nv,))
+        xpos = numba.carray(_as_ptr(f_ptr[e, 3]), (nbody, 3))
+        site_xpos = numba.carray(_as_ptr(f_ptr[e, 7]), (nsite, 3))
+        o = obs[e]
+        o[0] = speed[e]
+        for i in range(6):
+            o[1 + i] = qvel[i]
+        for i in range(4):
+            o[7 + i] = qpos[3 + i]
+        for i in range(10):
+            o[11 + i] = qpos[motor_q[i]]
+            o[21 + i] = qvel[motor_d[i]]
+        for i in range(4):
+            o[31 + i] = qpos[passive_q[i]]
+            o[35 + i] = qvel[passive_d[i]]
+        R = heading_from_quat(qpos[3:7])
+        for k in range(2):
+            for r in range(3):
+                acc = 0.0
+                for c in range(3):
+                    acc += (site_xpos[foot_site[k], c] - xpos[pelvis, c]) * R[c, r]
+                o[39 + 3 * k + r] = acc
+        ph = 2.0 * np.pi * phase[e]
+        o[45], o[46] = np.sin(ph), np.cos(ph)
+
+
 class BatchLoop:
     """N Cassie simulations stepped by the compiled 2 kHz loop.
 
@@ -229,6 +263,16 @@ class BatchLoop:
         self.features = np.zeros((n_envs, N_FEATURES))
         for e in range(n_envs):
             self.reset(e)
+
+    def observe(self, out: np.ndarray | None = None) -> np.ndarray:
+        """(N, 47) observations of all simulations at their current state (compiled; the
+        layout of :mod:`tsloco.env.cassie_env`)."""
+        out = np.empty((self.n, 47)) if out is None else out
+        idx = self.idx
+        _observe(out, self.f_ptr, self.dims, self.speed, self.phase, idx.motor_qpos.astype(np.int64),
+                 idx.motor_dof.astype(np.int64), idx.passive_qpos.astype(np.int64),
+                 idx.passive_dof.astype(np.int64), idx.foot_site.astype(np.int64), int(idx.pelvis_body))
+        return out
 
     def reset(self, e: int, qpos=None, qvel=None, speed: float = 0.0, phase: float = 0.0) -> None:
         d = self.datas[e]

@@ -34,7 +34,7 @@ from tsloco.env.rewards import TERMS, RewardConfig, reward_terms, total_reward
 from tsloco.loop import ACTIONS, BatchLoop
 from tsloco.model import SimVariant
 from tsloco.reference_table import RefTable
-from tsloco.robot import check_frame, heading_rotation
+from tsloco.robot import check_frame
 
 OBS_DIM, ACT_DIM, TICKS = 47, 10, 50
 OBS_LAYOUT = (("cmd_vx", 1), ("base_linvel", 3), ("base_angvel", 3), ("base_quat", 4), ("motor_pos", 10),
@@ -98,8 +98,6 @@ class CassieVecEnv(VecEnv):
         self.last_terms: dict[str, np.ndarray] = {}
         self.last_features = np.zeros((self.num_envs, F.N_FEATURES))
         self.stats = dict(episodes=0, terminated=0, falls=0, tilted=0, nan_actions=0, diverged=0, timeouts=0)
-        idx = self.loop.idx
-        self._sel = (idx.motor_qpos, idx.motor_dof, idx.passive_qpos, idx.passive_dof, idx.foot_site)
         for e in range(self.num_envs):
             self._reset_env(e)
         self._obs = self._observe()
@@ -125,15 +123,7 @@ class CassieVecEnv(VecEnv):
         return self._obs.copy()
 
     def _observe(self) -> np.ndarray:
-        mq, md, pq, pd, sites = self._sel
-        obs = np.empty((self.num_envs, OBS_DIM))
-        for e, d in enumerate(self.loop.datas):
-            q, v = d.qpos, d.qvel
-            feet = (d.site_xpos[sites] - d.xpos[1]) @ heading_rotation(q[3:7])
-            ph = 2.0 * np.pi * self.loop.phase[e]
-            obs[e] = np.concatenate([[self.loop.speed[e]], v[0:6], q[3:7], q[mq], v[md], q[pq], v[pd],
-                                     feet.ravel(), [np.sin(ph), np.cos(ph)]])
-        return obs
+        return self.loop.observe()
 
     def tilt_deg(self) -> np.ndarray:
         """Angle (deg) between each pelvis's z axis and the world's: cos = 1 − 2(x² + y²)."""
