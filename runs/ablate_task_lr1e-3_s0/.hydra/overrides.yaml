@@ -1,0 +1,8 @@
+- action=task
+- seed=0
+- env.workers=1
+- env.max_tilt_deg=30
+- train.iterations=40
+- train.save_interval=40
+- ppo.learning_rate=1e-3
+- log.rerun=false
