@@ -1,4 +1,4 @@
-"""Figure of the spring-mass reference library (issue 4): feet paths, GRF profiles, φ.
+"""Figure of the spring-mass reference library (paper: "References"): feet paths, GRF profiles, φ.
 
     python analysis/references.py [--library FILE] [--speeds 0 0.5 1 1.5 2] [--out outputs/figures/]
 

@@ -1,5 +1,5 @@
 # python -m tsloco.eval [overrides]: evaluation rollouts -> rollouts.parquet, rollout.rrd, eval.yaml
-# (issue 6; README "Evaluation"). Composes conf/train.yaml: its groups (action, gains, reward,
+# (README "Evaluation"). Composes conf/train.yaml: its groups (action, gains, reward,
 # reference, ppo, sim) and env node are what policy=zero uses without a checkpoint; with
 # checkpoint=<run> the run's own .hydra/config.yaml replaces them, except sim, seed and workers.
 defaults:

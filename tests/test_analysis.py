@@ -1,4 +1,4 @@
-"""Analysis scripts (issue 7): coverage measure on known point sets, stance/tracking maths on
+"""Analysis scripts (paper: "Experiments to reproduce"): coverage measure on known point sets, stance/tracking maths on
 synthetic tables, learning curves on synthetic metrics, and every script on tiny real inputs
 (``--samples 500``; two 2-iteration training runs)."""
 

@@ -1,4 +1,4 @@
-"""python -m tsloco.viz.browse (issue 12): a sweep of real tiny runs as one recording —
+"""python -m tsloco.viz.browse: a sweep of real tiny runs as one recording —
 one series per run plus the mean ± std per action space (aligned on samples), colours
 by action space, eval rollouts as tabs, the blueprint; bad input in one line."""
 

@@ -1,4 +1,4 @@
-"""Evaluation rollouts as tables (issue 6): the CLI's files, the table's columns and
+"""Evaluation rollouts as tables: the CLI's files, the table's columns and
 meaning against the environment's own observations, checkpoints and their errors."""
 
 import os
@@ -13,7 +13,7 @@ import pytest
 import yaml
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-# the walking library where it exists (issue 4), else the standing reference
+# the walking library where it exists (paper: "References"), else the standing reference
 REF = "default" if (ROOT / "conf" / "reference" / "default.yaml").is_file() else "standing"
 TINY = ["env.num_envs=2", "env.workers=1", "ppo.samples_per_iteration=40", "ppo.minibatch_size=20",
         "train.iterations=2", "reference=standing", "log.rerun=false"]

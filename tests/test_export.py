@@ -1,4 +1,4 @@
-"""Policy export (issue 6): TorchScript and ONNX reproduce the in-process actions of the
+"""Policy export: TorchScript and ONNX reproduce the in-process actions of the
 training code's inference policy; the JSON sidecar describes the interface."""
 
 import json

@@ -1,4 +1,4 @@
-"""Acceptance tests of issue 4: the spring-mass reference library.
+"""The spring-mass reference library (paper: "References").
 
 They load the packaged library (tsloco/data/references.npz) and check it; one test
 optimizes a single speed on a coarse grid to prove the optimizer works.

@@ -1,6 +1,6 @@
-"""rerun recordings (issue 6): rollout.rrd read back against the rollout table, and
+"""rerun recordings: rollout.rrd read back against the rollout table, and
 train.rrd's scalars against metrics.csv, its 3D rollouts, resume; train.rrd's
-blueprint (issue 12)."""
+blueprint."""
 
 import csv
 import os

@@ -1,4 +1,4 @@
-"""``python -m tsloco.eval``: evaluation rollouts as tables and rerun recordings (issue 6).
+"""``python -m tsloco.eval``: evaluation rollouts as tables and rerun recordings.
 
 Runs a policy in the simulator — ``checkpoint=<run dir or .pt>`` (an rsl-rl
 checkpoint; the run's own ``.hydra/config.yaml`` is reloaded so the action space,

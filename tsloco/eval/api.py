@@ -1,4 +1,4 @@
-"""Evaluation options, the configuration a rollout runs with, and :func:`run_eval` (issue 6).
+"""Evaluation options, the configuration a rollout runs with, and :func:`run_eval`.
 
 See :mod:`tsloco.eval` for what is written. For a checkpoint, the training run's
 ``.hydra/config.yaml`` supplies action space, gains, reward, reference library and

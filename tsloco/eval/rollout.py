@@ -1,4 +1,4 @@
-"""Rollouts of a policy in :class:`~tsloco.env.CassieVecEnv` and their table (issue 6).
+"""Rollouts of a policy in :class:`~tsloco.env.CassieVecEnv` and their table.
 
 :func:`rollout` steps the environment (one simulation per episode, all in parallel)
 and keeps, per policy step, the compiled loop's per-tick logs — state at the start

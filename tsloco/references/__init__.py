@@ -1,4 +1,4 @@
-"""Spring-mass reference library (issue 4): x_ref, F_ref, φ, gait timing, joint references.
+"""Spring-mass reference library (paper: "References"): x_ref, F_ref, φ, gait timing, joint references.
 
 Paper: "References" (Duan et al., ICRA 2021) — task-space references from an actuated
 spring-mass model, indexed by commanded speed and gait phase. Modules:

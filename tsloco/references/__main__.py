@@ -1,4 +1,4 @@
-"""``python -m tsloco.references build | show [--json]`` (issue 4, item 5)."""
+"""``python -m tsloco.references build | show [--json]`` (paper: "References")."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Building the library file from optimized gaits (issue 4, items 3–5).
+"""Building the library file from optimized gaits (paper: "References").
 
 For each commanded speed (0.0–2.0 m/s in 0.1 steps) the spring-mass gait is optimized
 (:mod:`tsloco.references.spring_mass`, continuation in speed from 1.0 m/s, with a cold

@@ -1,4 +1,4 @@
-"""Joint references by offline inverse kinematics (issue 4, item 4).
+"""Joint references by offline inverse kinematics (paper: "References").
 
 Paper: "Joint-space baseline" — joint references are derived offline by inverse
 kinematics of the same reference motions. The IK runs on Pinocchio's Cassie model

@@ -1,4 +1,4 @@
-"""The reference library: data container, loader, interpolation and φ (issue 4, items 3, 5).
+"""The reference library: data container, loader, interpolation and φ (paper: "References").
 
 Paper: "References" — x_ref (feet relative to the base) and F_ref (feed-forward GRF
 per foot) indexed by commanded speed and gait phase; they define contact timing.

@@ -1,6 +1,6 @@
 """Per-speed summary of a library (``python -m tsloco.references show``) and the authors' facts.
 
-Keys per speed (issue 4): period_s, double_support_fraction, step_length_m,
+Keys per speed (paper: "References"): period_s, double_support_fraction, step_length_m,
 com_height_min_m, com_height_max_m, grf_peak_bw (peak per-foot force ÷ body weight),
 mean_vertical_force_bw (cycle average of the summed vertical force ÷ body weight),
 stance_force_profile (the left foot's force magnitude ÷ its peak at 21 evenly spaced

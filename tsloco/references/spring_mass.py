@@ -1,4 +1,4 @@
-"""Actuated bipedal spring-mass walking model and its gait optimizer (issue 4, items 1–2).
+"""Actuated bipedal spring-mass walking model and its gait optimizer (paper: "References").
 
 Paper: "References" — the task-space references come from an actuated spring-mass
 model (Green et al., "Learning Spring Mass Locomotion"); its optimizer is not public,

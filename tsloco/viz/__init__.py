@@ -1,4 +1,4 @@
-"""rerun (.rrd) logging: Cassie rollouts in 3D and training scalars (issue 6).
+"""rerun (.rrd) logging: Cassie rollouts in 3D and training scalars.
 
 One ``.rrd`` file per run, written through a ``rerun.FileSink`` (no viewer needed);
 open it with ``rerun <file>.rrd``. Modules:
@@ -13,7 +13,7 @@ open it with ``rerun <file>.rrd``. Modules:
   episode under ``rollouts/it_<k>``; its blueprint opens on the learning curves;
 * :mod:`tsloco.viz.browse` — ``python -m tsloco.viz.browse <run or sweep dirs…>``: the
   runs' metrics.csv curves overlaid in one ``.rrd``, with the mean ± std over seeds per
-  action space and their eval rollouts as tabs (issue 12).
+  action space and their eval rollouts as tabs.
 """
 
 from tsloco.viz.rollout import log_episode, open_recording

@@ -1,4 +1,4 @@
-"""A sweep in the rerun viewer: every run's learning curves in one recording (issue 12).
+"""A sweep in the rerun viewer: every run's learning curves in one recording.
 
     python -m tsloco.viz.browse outputs/multirun/<date> [more runs or sweeps …] [--out sweep.rrd] [--open]
 

@@ -1,4 +1,4 @@
-"""Cassie's visual geometry and kinematics for logging (issue 6).
+"""Cassie's visual geometry and kinematics for logging.
 
 The meshes are those of MuJoCo Menagerie's ``agility_cassie`` (its OBJ files under
 ``assets/``), read from the compiled model (``mesh_vert`` / ``mesh_face`` are in

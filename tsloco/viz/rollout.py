@@ -1,4 +1,4 @@
-"""One evaluation episode in the rerun viewer (issue 6, "a rollout in 3D").
+"""One evaluation episode in the rerun viewer (README, "Evaluation, rerun recordings and policy export").
 
 Under an entity prefix ``P`` (``episodes/<k>_v<speed>`` in ``rollout.rrd``,
 ``rollouts/it_<iteration>`` in ``train.rrd``):

@@ -1,4 +1,4 @@
-"""``train.rrd``: training in the rerun viewer (issue 6, "during training").
+"""``train.rrd``: training in the rerun viewer (README, "Evaluation, rerun recordings and policy export").
 
 :class:`TrainingRecorder` is a :class:`~tsloco.training.runner.TslocoRunner`
 callback (``runner.callbacks``): after every iteration it logs that iteration's
@@ -20,7 +20,7 @@ with a warning). Resuming from a checkpoint (``resume_iteration``): the scalars 
 come from ``metrics.csv`` (already cut back to the checkpoint) and 3D rollouts of
 later iterations are dropped, so nothing past the checkpoint survives.
 
-Blueprint (:func:`training_blueprint`, issue 12): the file opens on its learning
+Blueprint (:func:`training_blueprint`): the file opens on its learning
 curves against ``samples`` — a tab "learning curves" with mean episode reward, mean
 episode length, fall rate and mean speed error, the eleven ``r_<term>`` series, the
 losses and the throughput; a tab "optimizer" with action σ, learning rate, counts and
