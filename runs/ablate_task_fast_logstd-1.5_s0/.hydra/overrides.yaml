@@ -1,0 +1,9 @@
+- action=task
+- ppo=fast
+- action.log_std=-1.5
+- seed=0
+- env.workers=1
+- env.max_tilt_deg=30
+- train.iterations=40
+- train.save_interval=40
+- log.rerun=false
