@@ -25,6 +25,7 @@ import io
 import os
 import signal
 import statistics
+import threading
 import time
 
 import numpy as np
@@ -157,8 +158,9 @@ class TslocoRunner(OnPolicyRunner):
     def learn(self, num_learning_iterations: int, init_at_random_ep_len: bool = False) -> None:
         """``num_learning_iterations`` more iterations; SIGINT/SIGTERM save the last completed
         one and raise :class:`TrainingInterrupted`."""
-        self._defer, self._pending = False, None
-        handlers = {s: signal.signal(s, self._on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+        self._defer, self._pending, self._completed = False, None, None
+        main = threading.current_thread() is threading.main_thread()  # signals reach the main thread only
+        handlers = {s: signal.signal(s, self._on_signal) for s in (signal.SIGINT, signal.SIGTERM)} if main else {}
         try:
             self._learn(num_learning_iterations)
         except (KeyboardInterrupt, TrainingInterrupted) as exc:
