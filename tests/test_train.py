@@ -93,7 +93,7 @@ def _wait_rows(p, run, n, timeout=240):
     while time.time() < deadline and p.poll() is None:
         if (run / "metrics.csv").exists() and len(_rows(run)) >= n:
             return
-        time.sleep(0.2)
+        time.sleep(0.05)
     raise AssertionError(f"training did not log {n} iterations: {p.poll()}")
 
 
@@ -119,13 +119,13 @@ def test_sigkill_then_resume_keeps_one_row_per_iteration(tmp_path):
     """A SIGKILL after the last checkpoint: resume cuts metrics.csv, train.rrd and
     TensorBoard back to the checkpoint, so every iteration appears exactly once."""
     run = tmp_path / "run"
-    p = _start(["train.save_interval=3"], run, tmp_path)
-    _wait_rows(p, run, 5)
+    p = _start(["train.save_interval=5"], run, tmp_path)
+    _wait_rows(p, run, 6)  # checkpoint at 5; the next one (10) is 4 iterations away
     p.kill()
     p.communicate(timeout=60)
     logged = _iterations(run)
     ck = torch.load(run / "checkpoints" / "latest.pt", weights_only=False)["iter"]
-    assert ck % 3 == 0 and ck < max(logged)  # some logged iterations are past the checkpoint
+    assert ck % 5 == 0 and ck < max(logged)  # some logged iterations are past the checkpoint
     r = _train([f"resume={run}", "train.iterations=2"], tmp_path)
     assert f"cut back from {len(logged)} to {ck} rows" in r.stderr
     assert _iterations(run) == list(range(1, ck + 3))
