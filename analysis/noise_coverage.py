@@ -43,6 +43,7 @@ from tqdm import tqdm
 if __package__ in (None, ""):
     sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 from analysis.common import AnalysisError, cli, compose, make_env, out_dir, save_figure, write_json  # noqa: E402
+from tsloco.robot import pelvis_tilt_deg  # noqa: E402
 
 FEET = slice(39, 45)  # OBS_LAYOUT "feet_pos": L x y z, R x y z
 QUAT = slice(7, 11)  # OBS_LAYOUT "base_quat": w x y z
@@ -80,12 +81,6 @@ def foot_coverage(df: pd.DataFrame, cell: float) -> dict:
     """Coverage of one foot's samples (columns x, y, z): x–z cell area (cm²) and 5–95 % ranges (m)."""
     return {"area_xz_cm2": occupied_area(df["x"], df["z"], cell) * 1e4,
             **{f"range_{ax}_m": range_5_95(df[ax]) for ax in AXES}}
-
-
-def pelvis_tilt_deg(quat: np.ndarray) -> np.ndarray:
-    """Angle (deg) between the pelvis z axis and the world vertical, from quaternions (w, x, y, z)."""
-    q = np.asarray(quat, float)
-    return np.degrees(np.arccos(np.clip(1.0 - 2.0 * (q[:, 1] ** 2 + q[:, 2] ** 2), -1.0, 1.0)))
 
 
 def _record(obs: np.ndarray) -> np.ndarray:

@@ -65,6 +65,13 @@ def task_frame_rotation(quat, frame: str = "heading") -> np.ndarray:
     return R.reshape(3, 3)
 
 
+def pelvis_tilt_deg(quat) -> np.ndarray:
+    """Tilt (deg) of the body z axis from the vertical for quaternions (..., 4) in w, x, y, z:
+    cos = 1 − 2(x² + y²)."""
+    q = np.asarray(quat, dtype=float)
+    return np.degrees(np.arccos(np.clip(1.0 - 2.0 * (q[..., 1] ** 2 + q[..., 2] ** 2), -1.0, 1.0)))
+
+
 def quat_matrices(quat) -> np.ndarray:
     """Rotation matrices (..., 3, 3) of quaternions (..., 4) in w, x, y, z order (unit)."""
     q = np.asarray(quat, dtype=float)

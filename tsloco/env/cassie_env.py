@@ -34,7 +34,7 @@ from tsloco.env.rewards import TERMS, RewardConfig, reward_terms, total_reward
 from tsloco.loop import ACTIONS, BatchLoop
 from tsloco.model import SimVariant
 from tsloco.reference_table import RefTable
-from tsloco.robot import check_frame
+from tsloco.robot import check_frame, pelvis_tilt_deg
 
 OBS_DIM, ACT_DIM, TICKS = 47, 10, 50
 OBS_LAYOUT = (("cmd_vx", 1), ("base_linvel", 3), ("base_angvel", 3), ("base_quat", 4), ("motor_pos", 10),
@@ -127,9 +127,7 @@ class CassieVecEnv(VecEnv):
 
     def tilt_deg(self) -> np.ndarray:
         """Angle (deg) between each pelvis's z axis and the world's: cos = 1 − 2(x² + y²)."""
-        q = np.array([d.qpos[3:7] for d in self.loop.datas])
-        c = np.clip(1.0 - 2.0 * (q[:, 1] ** 2 + q[:, 2] ** 2), -1.0, 1.0)
-        return np.degrees(np.arccos(c))
+        return pelvis_tilt_deg(np.array([d.qpos[3:7] for d in self.loop.datas]))
 
     def get_observations(self) -> TensorDict:
         t = torch.as_tensor(self._obs, dtype=torch.float32)

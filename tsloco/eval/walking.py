@@ -17,14 +17,14 @@ import math
 import numpy as np
 import pandas as pd
 
-from tsloco.robot import heading_yaw
+from tsloco.robot import heading_yaw, pelvis_tilt_deg
 
 
 def walking_report(df: pd.DataFrame, settle: float = 2.0, speed_tol: float = 0.15, max_tilt: float = 15.0,
                    no_fall: float = 0.95) -> dict:
     """Per-speed numbers and the verdict for a rollout table (``rollouts.parquet``)."""
     q = df[["base_qw", "base_qx", "base_qy", "base_qz"]].to_numpy()
-    tilt = np.degrees(np.arccos(np.clip(1.0 - 2.0 * (q[:, 1] ** 2 + q[:, 2] ** 2), -1.0, 1.0)))
+    tilt = pelvis_tilt_deg(q)
     psi = heading_yaw(q)
     fwd = np.cos(psi) * df["base_vx"].to_numpy() + np.sin(psi) * df["base_vy"].to_numpy()
     d = df.assign(tilt_deg=tilt, v_forward=fwd)
