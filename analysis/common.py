@@ -22,7 +22,7 @@ import pandas as pd  # noqa: E402
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 if ROOT not in sys.path:  # `python analysis/<script>.py` from anywhere
     sys.path.insert(0, ROOT)
-from tsloco.robot import heading_yaw  # noqa: E402
+from tsloco.robot.state import heading_yaw  # noqa: E402
 
 CONF_DIR = os.path.join(ROOT, "conf")
 FIGURES = os.path.join("outputs", "figures")
@@ -71,7 +71,7 @@ def compose(overrides: list[str]):
 
 def make_env(overrides: list[str], seed: int):
     """A ``CassieVecEnv`` built from the training configuration (validated first)."""
-    from tsloco.training.setup import ConfigError, make_env as _make_env, validate
+    from tsloco.config import ConfigError, make_env as _make_env, validate
 
     cfg = compose(overrides)
     try:

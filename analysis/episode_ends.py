@@ -59,7 +59,7 @@ def build(a):
     """(environment with --episodes simulations, act(obs) -> actions, label, configuration)."""
     from omegaconf import OmegaConf
 
-    from tsloco.training.setup import ConfigError, make_env, validate
+    from tsloco.config import ConfigError, make_env, validate
 
     if a.policy == "zero":
         ov = [f"action={a.action}", *([f"action.frame={a.frame}"] if a.frame else []), *a.override]
@@ -69,7 +69,7 @@ def build(a):
     else:
         from tsloco.eval.rollout import load_actor, policy_fn
         from tsloco.training.run_files import CheckpointError, load_checkpoint_dict, resolve_checkpoint
-        from tsloco.training.setup import ppo_config
+        from tsloco.config import ppo_config
 
         try:
             run, ckpt = resolve_checkpoint(a.policy)

@@ -43,7 +43,7 @@ from tqdm import tqdm
 if __package__ in (None, ""):
     sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 from analysis.common import AnalysisError, cli, compose, make_env, out_dir, save_figure, write_json  # noqa: E402
-from tsloco.robot import pelvis_tilt_deg  # noqa: E402
+from tsloco.robot.state import pelvis_tilt_deg  # noqa: E402
 
 FEET = slice(39, 45)  # OBS_LAYOUT "feet_pos": L x y z, R x y z
 QUAT = slice(7, 11)  # OBS_LAYOUT "base_quat": w x y z

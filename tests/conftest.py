@@ -13,7 +13,7 @@ if "MENAGERIE_ROOT" not in os.environ and _SHARED.is_dir():
 
 @pytest.fixture(scope="session")
 def robot():
-    from tsloco.model import robot_model
+    from tsloco.robot.model import robot_model
 
     return robot_model()
 

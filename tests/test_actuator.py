@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from tsloco.actuator import ActuatorConfig, ActuatorModel, torque_speed_limit
-from tsloco.sim import CassieSim
+from tsloco.sim.actuator import ActuatorConfig, ActuatorModel, torque_speed_limit
+from tsloco.sim.single import CassieSim
 
 
 def test_torque_speed_curve_known_numbers():

@@ -265,7 +265,7 @@ def test_episode_ends_classifies_how_episodes_end(tmp_path, override, end, steps
 
 def test_episode_ends_leg_geoms_and_bad_policy(capsys):
     from analysis import episode_ends
-    from tsloco.model import build_model
+    from tsloco.robot.model import build_model
 
     m = build_model("floor")
     left, right = episode_ends._leg_geoms(m)

@@ -7,15 +7,15 @@ import mujoco
 import numpy as np
 import pytest
 
-from tsloco.actuator import ActuatorConfig
-from tsloco.controllers.gains import Gains, GainError
-from tsloco.controllers.task_space import JointPDController, TaskSpaceController
+from tsloco.sim.actuator import ActuatorConfig
+from tsloco.control.gains import Gains, GainError
+from tsloco.control.task_space import JointPDController, TaskSpaceController
 from tsloco.dynamics import MujocoDynamics, PinocchioDynamics, random_state
-from tsloco.dynamics.mujoco_kernel import LegLayout, leg_task_dynamics_from_data
-from tsloco.loop import BatchLoop, controller_torque
-from tsloco.reference_table import F_REF, PHI, Q_MOTOR, X_REF, RefTable
-from tsloco.robot import RobotIndex, heading_rotation, read_state
-from tsloco.sim import CassieSim
+from tsloco.dynamics.mujoco_compiled import LegLayout, leg_task_dynamics_from_data
+from tsloco.sim.batch import BatchLoop, controller_torque
+from tsloco.references.table import F_REF, PHI, Q_MOTOR, X_REF, RefTable
+from tsloco.robot.state import RobotIndex, heading_rotation, read_state
+from tsloco.sim.single import CassieSim
 
 
 def _const_ref(m, x=None, F=None, phi=(0.0, 0.0)):

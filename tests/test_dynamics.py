@@ -7,7 +7,7 @@ import pytest
 
 from tsloco.dynamics import MujocoDynamics, PinocchioDynamics, random_state
 from tsloco.dynamics.mujoco_backend import loop_equalities, loop_residual
-from tsloco.robot import RobotIndex, read_state
+from tsloco.robot.state import RobotIndex, read_state
 
 FIELDS = ("M_r", "G_r", "h_r", "J_r", "J_w", "x", "xd", "Lambda", "gravity_x")
 

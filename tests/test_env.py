@@ -5,13 +5,13 @@ import mujoco
 import numpy as np
 import pytest
 
-from tsloco.controllers.task_space import TaskSpaceController
+from tsloco.control.task_space import TaskSpaceController
 from tsloco.dynamics import MujocoDynamics
 from tsloco.env.cassie_env import OBS_DIM, OBS_LAYOUT, CassieVecEnv, EnvConfig
 from tsloco.env.rewards import TERMS, RewardConfig
-from tsloco.model import robot_model
-from tsloco.reference_table import BASE_VX, BASE_VZ, BASE_Z, F_REF, PHI, X_REF, RefTable
-from tsloco.sim import CassieSim
+from tsloco.robot.model import robot_model
+from tsloco.references.table import BASE_VX, BASE_VZ, BASE_Z, F_REF, PHI, X_REF, RefTable
+from tsloco.sim.single import CassieSim
 
 
 @pytest.fixture(scope="module")
@@ -176,7 +176,7 @@ def test_env_config_is_validated():
 
 def test_compiled_observation_is_the_estimated_state(standing):
     """The compiled observation against tsloco.robot.read_state (the estimator read-out)."""
-    from tsloco.robot import read_state
+    from tsloco.robot.state import read_state
 
     env = CassieVecEnv("task", standing, EnvConfig(num_envs=3, workers=1, speed_range=(0.2, 1.8)), seed=2)
     rng = np.random.default_rng(1)

@@ -74,7 +74,7 @@ def test_table_matches_what_the_policy_observed(tmp_path, frame):
     targets are x_ref + residual, rotated from the controller's frame into the heading frame."""
     from tsloco.eval import compose_eval, episode_table, rollout
     from tsloco.eval.api import run_config
-    from tsloco.training.setup import make_env
+    from tsloco.config import make_env
     from tsloco.viz.robot import Kinematics
 
     cfg = compose_eval(["policy=zero", "speeds=[0.8]", "seconds=0.5", f"reference={REF}", f"action.frame={frame}"])

@@ -15,10 +15,10 @@ def run_dir(tmp_path_factory):
     from hydra import compose, initialize_config_dir
     from omegaconf import OmegaConf
 
-    from tsloco.train import CONF_DIR
+    from tsloco.config import CONF_DIR
     from tsloco.training.run_files import write_manifest
     from tsloco.training.runner import TslocoRunner
-    from tsloco.training.setup import make_env, ppo_config, reference_table
+    from tsloco.config import make_env, ppo_config, reference_table
 
     run = tmp_path_factory.mktemp("run")
     with initialize_config_dir(config_dir=CONF_DIR, version_base=None):
@@ -45,7 +45,7 @@ def test_exported_policy_reproduces_in_process_actions(run_dir, tmp_path):
     from tsloco.eval import rollout
     from tsloco.export import main
     from tsloco.training.runner import TslocoRunner
-    from tsloco.training.setup import make_env, ppo_config
+    from tsloco.config import make_env, ppo_config
 
     out = tmp_path / "export"
     main([f"checkpoint={run_dir}", f"out={out}"])

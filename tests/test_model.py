@@ -8,8 +8,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from tsloco.model import FOOT_SITES, HOME_PELVIS_Z, VARIANTS, SimVariant, build_model
-from tsloco.robot import RobotIndex
+from tsloco.robot.model import FOOT_SITES, HOME_PELVIS_Z, VARIANTS, SimVariant, build_model
+from tsloco.robot.state import RobotIndex
 
 
 def test_variants_share_indices():
@@ -60,7 +60,7 @@ def test_hung_variant_feet_free_and_held_at_standing_height():
 
 
 def test_missing_model_error_names_menagerie_root(tmp_path):
-    code = "import tsloco.model as t; t.build_model()"
+    code = "import tsloco.robot.model as t; t.build_model()"
     env = dict(os.environ, MENAGERIE_ROOT=str(tmp_path))
     r = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=120)
     assert r.returncode != 0

@@ -145,7 +145,7 @@ def test_ik_reproduces_feet_through_mujoco(lib, robot, rng):
     for q, x in zip(ref.q_motor, ref.x_ref):
         assert np.linalg.norm(mujoco_feet(robot, q, d) - x, axis=1).max() < 2e-3
     # within the motors' joint ranges
-    from tsloco.robot import RobotIndex
+    from tsloco.robot.state import RobotIndex
 
     idx = RobotIndex.from_model(robot)
     lo, hi = robot.jnt_range[robot.dof_jntid[idx.motor_dof]].T
@@ -248,9 +248,9 @@ def test_reference_robot_mass_reaches_the_library_through_the_config():
     """conf/reference/default.yaml's robot_mass scales F_ref (it used to be dropped)."""
     from hydra import compose, initialize_config_dir
 
-    from tsloco.reference_table import F_REF
-    from tsloco.train import CONF_DIR
-    from tsloco.training.setup import reference_table
+    from tsloco.references.table import F_REF
+    from tsloco.config import CONF_DIR
+    from tsloco.config import reference_table
 
     with initialize_config_dir(config_dir=CONF_DIR, version_base=None):
         tables = [reference_table(compose("train", overrides=ov)) for ov in ([], ["reference.robot_mass=30.0"])]

@@ -84,7 +84,7 @@ def zero_eval(tmp_path_factory):
 
 
 def test_rollout_rrd_has_every_body_mesh_and_the_series(zero_eval):
-    from tsloco.model import build_model
+    from tsloco.robot.model import build_model
 
     df, out = zero_eval
     ents = read_rrd(os.path.join(out, "rollout.rrd"))

@@ -4,8 +4,8 @@ import mujoco
 import numpy as np
 
 from tsloco.dynamics import random_state
-from tsloco.robot import RobotIndex, heading_rotation, read_state
-from tsloco.sim import CassieSim
+from tsloco.robot.state import RobotIndex, heading_rotation, read_state
+from tsloco.sim.single import CassieSim
 
 
 def test_read_state_matches_mujoco(robot, rng):

@@ -33,7 +33,7 @@ import numpy as np
 from rich.console import Console
 from rich.table import Table
 
-from tsloco.loop import BatchLoop
+from tsloco.sim.batch import BatchLoop
 
 STEPS, TICKS = 20, 50
 
@@ -78,11 +78,11 @@ def _bare(loop: BatchLoop, ctrl: np.ndarray, final: np.ndarray, reps: int) -> fl
 
 def _pinocchio(seconds_steps: int = 4) -> float:
     """Task-space controller on the Pinocchio backend, Python per tick (hardware path)."""
-    from tsloco.controllers.task_space import TaskSpaceController
+    from tsloco.control.task_space import TaskSpaceController
     from tsloco.dynamics import PinocchioDynamics
-    from tsloco.model import robot_model
-    from tsloco.reference_table import F_REF, PHI, X_REF, RefTable
-    from tsloco.sim import CassieSim
+    from tsloco.robot.model import robot_model
+    from tsloco.references.table import F_REF, PHI, X_REF, RefTable
+    from tsloco.sim.single import CassieSim
 
     sim = CassieSim("floor")
     dyn = PinocchioDynamics(robot_model())
@@ -101,12 +101,12 @@ def _pinocchio(seconds_steps: int = 4) -> float:
 def _python_loop_compiled_controller(steps: int = 10) -> float:
     """The alternative to the whole-loop kernel: a Python loop per tick calling the same
     compiled controller (``controller_torque``) between ``mj_step1`` and ``mj_step2``."""
-    from tsloco.controllers.gains import Gains
-    from tsloco.controllers.kernels import actuate
-    from tsloco.dynamics.mujoco_kernel import LegLayout
-    from tsloco.loop import controller_torque
-    from tsloco.reference_table import RefTable
-    from tsloco.sim import CassieSim
+    from tsloco.control.gains import Gains
+    from tsloco.sim.actuator import actuate
+    from tsloco.dynamics.mujoco_compiled import LegLayout
+    from tsloco.sim.batch import controller_torque
+    from tsloco.references.table import RefTable
+    from tsloco.sim.single import CassieSim
 
     sim = CassieSim("floor")
     m, d, idx, g = sim.m, sim.d, sim.idx, Gains()
@@ -138,10 +138,10 @@ def _python_loop_compiled_controller(steps: int = 10) -> float:
 
 def _python_loop_numpy(steps: int = 4) -> float:
     """Task space with the numpy MuJoCo backend (``MujocoDynamics``) per tick."""
-    from tsloco.controllers.task_space import TaskSpaceController
+    from tsloco.control.task_space import TaskSpaceController
     from tsloco.dynamics import MujocoDynamics
-    from tsloco.reference_table import F_REF, PHI, X_REF, RefTable
-    from tsloco.sim import CassieSim
+    from tsloco.references.table import F_REF, PHI, X_REF, RefTable
+    from tsloco.sim.single import CassieSim
 
     sim = CassieSim("floor")
     dyn, ctl = MujocoDynamics(sim.m, sim.d), TaskSpaceController()
@@ -195,9 +195,9 @@ def _train_samples_per_s(action: str, iterations: int = 4, workers: int | None =
     import torch
     from hydra import compose, initialize_config_dir
 
-    from tsloco.train import CONF_DIR
+    from tsloco.config import CONF_DIR
     from tsloco.training.runner import TslocoRunner
-    from tsloco.training.setup import make_env, ppo_config
+    from tsloco.config import make_env, ppo_config
 
     with initialize_config_dir(config_dir=CONF_DIR, version_base=None):
         cfg = compose("train", overrides=[f"action={action}", "log.rerun=false",
@@ -217,7 +217,7 @@ def _train_samples_per_s(action: str, iterations: int = 4, workers: int | None =
 
 
 # where one training iteration's time goes: (label, module file suffix, function name)
-PARTS = (("env stepping (2 kHz loop)", "tsloco/loop.py", "run"),
+PARTS = (("env stepping (2 kHz loop)", "tsloco/sim/batch.py", "run"),
          ("observation", "tsloco/env/cassie_env.py", "_observe"),
          ("resets (initial states)", "tsloco/env/cassie_env.py", "_reset_env"),
          ("rewards", "tsloco/env/rewards.py", "reward_terms"),

@@ -14,7 +14,7 @@ import argparse
 
 from tqdm import tqdm
 
-from tsloco.loop import ACTIONS, BatchLoop
+from tsloco.sim.batch import ACTIONS, BatchLoop
 
 FALL_HEIGHT = 0.6
 

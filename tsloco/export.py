@@ -75,7 +75,7 @@ def sidecar(cfg, ckpt_path: str, ckpt: dict, run_dir: str, files: dict) -> dict:
 
     from tsloco.eval.rollout import action_names
     from tsloco.training.run_files import git_sha
-    from tsloco.training.setup import env_config, reference_table
+    from tsloco.config import env_config, reference_table
 
     ec = env_config(cfg)
     action = str(cfg.action.name)
@@ -121,7 +121,7 @@ def export(checkpoint: str, out_dir: str | None = None, onnx: bool = True) -> di
     """Export ``checkpoint``; returns the sidecar dict (also written as policy.json)."""
     from tsloco.eval.rollout import load_actor
     from tsloco.training.run_files import CheckpointError, load_checkpoint_dict, resolve_checkpoint
-    from tsloco.training.setup import ppo_config
+    from tsloco.config import ppo_config
 
     run_dir, ckpt_path = resolve_checkpoint(checkpoint)
     ckpt = load_checkpoint_dict(ckpt_path)

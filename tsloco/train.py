@@ -14,14 +14,14 @@ before Hydra creates any run directory; invalid values exit with a message.
 
 from __future__ import annotations
 
-import os
 import re
 import sys
 
 import hydra
 from omegaconf import DictConfig
 
-CONF_DIR = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "conf")
+from tsloco.config import CONF_DIR
+
 _RANGE = re.compile(r"^([\w.]+)=(-?\d+)\.\.(-?\d+)$")
 
 
@@ -66,7 +66,7 @@ def validate_overrides(argv: list[str]) -> None:
     from hydra.errors import HydraException, MissingConfigException
     from omegaconf.errors import OmegaConfBaseException
 
-    from tsloco.training.setup import ConfigError, validate
+    from tsloco.config import ConfigError, validate
 
     overrides = [a for a in argv if not a.startswith("-") and not a.startswith("hydra")]
     sweeps = {i: _sweep_values(a.split("=", 1)[1]) for i, a in enumerate(overrides) if "=" in a}

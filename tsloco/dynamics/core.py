@@ -45,7 +45,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tsloco.controllers.kernels import TASK_MOTORS, dependent_map, leg_operational_space
+from tsloco.dynamics.linalg import dependent_map, leg_operational_space
+from tsloco.robot.state import TASK_MOTORS
 
 LEGS = 2
 

@@ -13,8 +13,8 @@ import mujoco
 import numpy as np
 
 from tsloco.dynamics.core import Partition, ReducedDynamics, reduce, velocity_map
-from tsloco.dynamics.loops import close_loops
-from tsloco.robot import RobotIndex, task_frame_rotation, task_frame_velocity
+from tsloco.dynamics.closure import close_loops
+from tsloco.robot.state import RobotIndex, task_frame_rotation, task_frame_velocity
 
 GRAVITY = 9.81
 

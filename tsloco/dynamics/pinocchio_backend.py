@@ -24,10 +24,10 @@ import numpy as np
 import pinocchio as pin
 
 from tsloco.dynamics.core import Partition, ReducedDynamics, reduce, velocity_map
-from tsloco.dynamics.loops import close_loops
+from tsloco.dynamics.closure import close_loops
 from tsloco.dynamics.mujoco_backend import loop_equalities
-from tsloco.model import ModelNotFoundError, cassie_spec
-from tsloco.robot import EstimatedState, RobotIndex, task_frame_rotation, task_frame_velocity
+from tsloco.robot.model import ModelNotFoundError, cassie_spec
+from tsloco.robot.state import EstimatedState, RobotIndex, task_frame_rotation, task_frame_velocity
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -51,7 +51,7 @@ def _se3(pos, quat_wxyz) -> pin.SE3:
 class PinocchioDynamics:
     """Reduced dynamics of Cassie computed by Pinocchio from an :class:`EstimatedState`.
 
-    ``robot`` is tsloco's compiled MuJoCo robot model (``tsloco.model.robot_model()``):
+    ``robot`` is tsloco's compiled MuJoCo robot model (``tsloco.robot.model.robot_model()``):
     it supplies the names, tsloco's sole-site placements, the loop anchors, and the
     passive spring/damper parameters (Pinocchio does not import spring stiffness).
     """

@@ -26,15 +26,15 @@ import torch
 from rsl_rl.env import VecEnv
 from tensordict import TensorDict
 
-from tsloco.actuator import ActuatorConfig
-from tsloco.controllers.gains import Gains
-from tsloco.env import features as F
+from tsloco.sim.actuator import ActuatorConfig
+from tsloco.control.gains import Gains
+from tsloco.sim import tick_sums as F
 from tsloco.env.init_state import InitialStates
 from tsloco.env.rewards import TERMS, RewardConfig, reward_terms, total_reward
-from tsloco.loop import ACTIONS, BatchLoop
-from tsloco.model import SimVariant
-from tsloco.reference_table import RefTable
-from tsloco.robot import check_frame, pelvis_tilt_deg
+from tsloco.sim.batch import ACTIONS, BatchLoop
+from tsloco.robot.model import SimVariant
+from tsloco.references.table import RefTable
+from tsloco.robot.state import check_frame, pelvis_tilt_deg
 
 OBS_DIM, ACT_DIM, TICKS = 47, 10, 50
 OBS_LAYOUT = (("cmd_vx", 1), ("base_linvel", 3), ("base_angvel", 3), ("base_quat", 4), ("motor_pos", 10),

@@ -30,7 +30,7 @@ class CassieGymEnv(gym.Env):
     def _make(self, seed: int) -> CassieVecEnv:
         from omegaconf import OmegaConf
 
-        from tsloco.training.setup import reference_table
+        from tsloco.config import reference_table
 
         cfg = OmegaConf.create({"reference": {"name": self._spec["reference"]}})
         table, _ = reference_table(cfg)

@@ -15,8 +15,8 @@ import numpy as np
 
 from tsloco.dynamics.core import Partition
 from tsloco.dynamics.mujoco_backend import close_loops_mujoco
-from tsloco.reference_table import BASE_VX, BASE_VZ, Q_MOTOR, RefTable
-from tsloco.robot import RobotIndex
+from tsloco.references.table import BASE_VX, BASE_VZ, Q_MOTOR, RefTable
+from tsloco.robot.state import RobotIndex
 
 
 class InitialStates:

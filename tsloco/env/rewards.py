@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from tsloco.env import features as F
+from tsloco.sim import tick_sums as F
 
 TERMS = ("lfoot", "rfoot", "base_xvel", "base_zvel", "base_zpos", "base_orientation", "base_straight",
          "foot_orientation", "base_linear_accel", "base_angular_vel", "action_smooth")

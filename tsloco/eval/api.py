@@ -20,7 +20,7 @@ import pandas as pd
 from omegaconf import DictConfig, OmegaConf
 
 from tsloco.env.cassie_env import TICKS
-from tsloco.train import CONF_DIR
+from tsloco.config import CONF_DIR
 
 POLICIES, RATES = ("checkpoint", "zero"), ("policy", "control")
 TICK_DT = 0.0005  # the MJCF's timestep (2 kHz); a policy step is TICKS ticks (40 Hz)
@@ -127,7 +127,7 @@ def run_config(cfg):
     Loads and checks the checkpoint (clear :class:`CheckpointError` otherwise).
     """
     from tsloco.training.run_files import CheckpointError, load_checkpoint_dict, resolve_checkpoint
-    from tsloco.training.setup import ConfigError, validate
+    from tsloco.config import ConfigError, validate
 
     info = {"checkpoint": None, "run_dir": None, "iteration": None, "checkpoint_dict": None}
     if cfg.checkpoint:
@@ -170,7 +170,7 @@ def evaluate(cfg: DictConfig, out_dir: str):
     from tsloco.eval.rollout import Kinematics, action_names, episode_table, load_actor, policy_fn, rollout
     from tsloco.eval.walking import walking_report
     from tsloco.training.run_files import git_sha
-    from tsloco.training.setup import make_env, ppo_config, reference_table
+    from tsloco.config import make_env, ppo_config, reference_table
 
     check(cfg)
     base, info = run_config(cfg)

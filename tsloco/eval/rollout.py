@@ -31,8 +31,8 @@ from tqdm import tqdm
 
 from tsloco.env.cassie_env import ACT_DIM, OBS_DIM
 from tsloco.env.rewards import TERMS
-from tsloco.reference_table import F_REF, PHI, X_REF
-from tsloco.robot import frame_to_heading
+from tsloco.references.table import F_REF, PHI, X_REF
+from tsloco.robot.state import frame_to_heading
 from tsloco.viz.robot import Kinematics
 
 _XYZ = ("x", "y", "z")
@@ -65,7 +65,7 @@ class Episode:
     phase0: np.ndarray  # (S,) phase at each step's first tick
     qpos: np.ndarray  # (S, T, nq) at the start of each tick
     qvel: np.ndarray  # (S, T, nv)
-    ref: np.ndarray  # (S, T, 27) reference rows (tsloco.reference_table channels), x_ref and F_ref in H
+    ref: np.ndarray  # (S, T, 27) reference rows (tsloco.references.table channels), x_ref and F_ref in H
     grf: np.ndarray  # (S, T, 6) measured GRF of each tick, world, L xyz R xyz
     x_target: np.ndarray  # (S, T, 6) x_ref + residual in H (task space; zeros for joint)
     actions: np.ndarray  # (S, 10) as applied (non-finite rows → 0, clipped to [−1, 1])
@@ -205,7 +205,7 @@ def episode_table(ep: Episode, kin: Kinematics, rate: str = "policy") -> pd.Data
 def load_actor(train_cfg: dict, checkpoint: dict):
     """The rsl-rl actor (``MLPModel`` + tanh head) of a checkpoint, in eval mode.
 
-    ``train_cfg``: :func:`tsloco.training.setup.ppo_config` of the run's configuration.
+    ``train_cfg``: :func:`tsloco.config.ppo_config` of the run's configuration.
     A checkpoint whose network does not match that configuration raises
     :class:`~tsloco.training.run_files.CheckpointError`.
     """

@@ -17,7 +17,7 @@ import math
 import numpy as np
 import pandas as pd
 
-from tsloco.robot import heading_yaw, pelvis_tilt_deg
+from tsloco.robot.state import heading_yaw, pelvis_tilt_deg
 
 
 def walking_report(df: pd.DataFrame, settle: float = 2.0, speed_tol: float = 0.15, max_tilt: float = 15.0,

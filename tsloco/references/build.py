@@ -50,8 +50,8 @@ def standing_com_offset(m=None) -> np.ndarray:
     """CoM − pelvis origin (m, heading frame) at the model's ``home`` keyframe, y := 0."""
     import mujoco
 
-    from tsloco.model import robot_model
-    from tsloco.robot import RobotIndex
+    from tsloco.robot.model import robot_model
+    from tsloco.robot.state import RobotIndex
 
     m = m or robot_model()
     d = mujoco.MjData(m)
@@ -149,7 +149,7 @@ def build_library(path: str | None = None, params: SpringMassParams = SpringMass
 
     ``progress(stage, i, n, info)`` is called after each gait and each speed's IK.
     """
-    from tsloco.model import robot_model
+    from tsloco.robot.model import robot_model
     from tsloco.references.ik import CassieIK
 
     t0 = time.time()

@@ -22,9 +22,9 @@ import numpy as np
 import pinocchio as pin
 
 from tsloco.dynamics.core import Partition, velocity_map
-from tsloco.dynamics.loops import close_loops
+from tsloco.dynamics.closure import close_loops
 from tsloco.dynamics.pinocchio_backend import LWA, PinocchioDynamics
-from tsloco.robot import RobotIndex
+from tsloco.robot.state import RobotIndex
 
 
 class IKError(RuntimeError):

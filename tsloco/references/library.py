@@ -179,7 +179,7 @@ class ReferenceLibrary:
         S = self.slices
         t = table.copy()
         if self.robot_mass is None:
-            from tsloco.model import robot_model
+            from tsloco.robot.model import robot_model
 
             m = robot_model()
             self.robot_mass = float(m.body_subtreemass[1])
@@ -195,7 +195,7 @@ class ReferenceLibrary:
                 t[..., S["x_ref"].start + 3 * leg + 2] += dh * t[..., S["swing_bump"].start + leg]
                 t[..., S["xd_ref"].start + 3 * leg + 2] += dh * t[..., S["swing_bump_rate"].start + leg]
             from tsloco.references.ik import CassieIK
-            from tsloco.model import robot_model
+            from tsloco.robot.model import robot_model
 
             ik = CassieIK(robot_model())  # joint references for the new swing height
             for i in range(t.shape[0]):

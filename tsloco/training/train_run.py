@@ -13,7 +13,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from tsloco.training.run_files import resume_checkpoint, write_manifest
 from tsloco.training.runner import MetricsCSV, TrainingInterrupted, TslocoRunner
-from tsloco.training.setup import make_env, ppo_config, reference_table, validate
+from tsloco.config import make_env, ppo_config, reference_table, validate
 from tsloco.viz.training import from_config as rerun_recorder  # train.rrd
 
 

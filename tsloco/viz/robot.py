@@ -15,8 +15,8 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from tsloco.model import FOOT_SITES
-from tsloco.robot import heading_rotation
+from tsloco.robot.model import FOOT_SITES
+from tsloco.robot.state import heading_rotation
 
 VISUAL_GROUP = 2
 COLORS = {"left": (80, 120, 200, 255), "right": (200, 90, 80, 255), "": (150, 150, 155, 255)}

@@ -27,7 +27,7 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from tsloco.reference_table import BASE_Z, F_REF, PHI, X_REF
+from tsloco.references.table import BASE_Z, F_REF, PHI, X_REF
 from tsloco.viz.robot import Kinematics, body_names, heading_to_world, rotate_heading, visual_geoms
 
 FORCE_SCALE = 1000.0  # N per metre of arrow

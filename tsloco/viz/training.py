@@ -238,7 +238,7 @@ class TrainingRecorder:
         if self._env is None:
             from omegaconf import OmegaConf
 
-            from tsloco.training.setup import make_env
+            from tsloco.config import make_env
 
             cfg = OmegaConf.create(OmegaConf.to_container(self.cfg, resolve=True))
             cfg.env.num_envs, cfg.env.workers = 1, 1

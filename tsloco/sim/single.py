@@ -10,9 +10,9 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from tsloco.actuator import ActuatorConfig, ActuatorModel
-from tsloco.model import SimVariant, build_model
-from tsloco.robot import EstimatedState, RobotIndex, measured_grf, read_state
+from tsloco.sim.actuator import ActuatorConfig, ActuatorModel
+from tsloco.robot.model import SimVariant, build_model
+from tsloco.robot.state import EstimatedState, RobotIndex, measured_grf, read_state
 
 
 class CassieSim:

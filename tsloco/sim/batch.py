@@ -7,13 +7,13 @@ controller, actuator model, ``mj_step2`` — runs inside one numba function that
 calls libmujoco through ctypes; simulations run in parallel threads (``prange``)
 with one ``mjData`` each. The controller reads only what the robot would know
 (base pose/velocity, encoders) plus the MuJoCo model quantities of the fast path
-(kinematics, mass matrix: :mod:`tsloco.dynamics.mujoco_kernel`); never contacts.
+(kinematics, mass matrix: :mod:`tsloco.dynamics.mujoco_compiled`); never contacts.
 
 Per tick and simulation:
 
 1. ``mj_step1`` (kinematics, mass matrix, …), ``mj_fullM``;
 2. reference at the current phase (x_ref, F_ref, φ, q_ref) from the
-   :class:`~tsloco.reference_table.RefTable`, advanced by dt / period(v_cmd);
+   :class:`~tsloco.references.table.RefTable`, advanced by dt / period(v_cmd);
 3. task space: x_target = x_ref + residual[0:6], θ_target = θ_neutral +
    residual[6:10]; τ = τ_ID + τ_orient.  Joint space: τ = K_P (q_ref + residual −
    q) − K_D q̇;
@@ -33,14 +33,15 @@ from numba import njit, prange
 from numba.core import types
 from numba.extending import intrinsic
 
-from tsloco.actuator import ActuatorConfig
-from tsloco.controllers.gains import Gains
-from tsloco.controllers.kernels import actuate, joint_pd_torque, orientation_torque, task_space_torque
-from tsloco.dynamics.mujoco_kernel import LegLayout, heading_from_quat, leg_task_dynamics
-from tsloco.model import SimVariant, build_model
-from tsloco.env.features import FREF, GRF, N_FEATURES, accumulate_features
-from tsloco.reference_table import BASE_VX, BASE_VZ, BASE_Z, F_REF, PHI, Q_MOTOR, X_REF, RefTable, interp_ref
-from tsloco.robot import RobotIndex
+from tsloco.sim.actuator import ActuatorConfig
+from tsloco.control.gains import Gains
+from tsloco.control.laws import joint_pd_torque, orientation_torque, task_space_torque
+from tsloco.sim.actuator import actuate
+from tsloco.dynamics.mujoco_compiled import LegLayout, heading_from_quat, leg_task_dynamics
+from tsloco.robot.model import SimVariant, build_model
+from tsloco.sim.tick_sums import FREF, GRF, N_FEATURES, accumulate_features
+from tsloco.references.table import BASE_VX, BASE_VZ, BASE_Z, F_REF, PHI, Q_MOTOR, X_REF, RefTable, interp_ref
+from tsloco.robot.state import RobotIndex
 
 ACTIONS = ("task", "joint")
 
@@ -293,10 +294,10 @@ class BatchLoop:
         """Advance all live simulations ``n_ticks`` with the residual held.
 
         Afterwards ``self.features`` (N, N_FEATURES) holds the ticks' summed reward
-        features (:mod:`tsloco.env.features`), measured GRF sums included.
+        features (:mod:`tsloco.sim.tick_sums`), measured GRF sums included.
         With ``log`` returns per-tick arrays (N, n_ticks, ·): ``tau`` (applied motor
         torques), ``x`` and ``x_target`` (feet in the task-space frame; task space only),
-        ``qpos``/``qvel`` and ``ref`` (the reference row, :mod:`tsloco.reference_table`
+        ``qpos``/``qvel`` and ``ref`` (the reference row, :mod:`tsloco.references.table`
         channels) at the start of each tick, and ``grf`` (the tick's measured GRF,
         world frame, L xyz R xyz).
         """

@@ -15,15 +15,38 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
-from tsloco.controllers.kernels import actuate
+
+@njit(cache=True)
+def actuate(tau_cmd, omega, tau_max, omega_max, buffer, head, speed_limit):
+    """The authors' actuator model for one tick; returns (applied τ, new head).
+
+    Clip to ±τmax, push into the delay line ``buffer`` (delay = len(buffer) − 1 ticks),
+    take the oldest entry, then the torque–speed curve tlim = 2 τmax (1 − |ω|/ωmax)
+    clipped to [0, τmax] at the current speed.
+    """
+    n = buffer.shape[0]
+    out = np.empty(tau_cmd.shape[0])
+    for i in range(tau_cmd.shape[0]):
+        buffer[head, i] = min(max(tau_cmd[i], -tau_max[i]), tau_max[i])
+    old = (head + 1) % n
+    for i in range(tau_cmd.shape[0]):
+        t = buffer[old, i]
+        if speed_limit:
+            lim = 2.0 * tau_max[i] * (1.0 - abs(omega[i]) / omega_max[i])
+            lim = min(max(lim, 0.0), tau_max[i])
+            t = min(max(t, -lim), lim)
+        out[i] = t
+    return out, old
+
 
 
 def torque_speed_limit(tau: np.ndarray, omega: np.ndarray, tau_max: np.ndarray,
                        omega_max: np.ndarray) -> np.ndarray:
     """Clip ``tau`` to ±tlim(ω) with tlim = 2 τmax (1 − |ω|/ωmax), 0 ≤ tlim ≤ τmax.
 
-    The curve alone: the compiled :func:`tsloco.controllers.kernels.actuate` with no
+    The curve alone: the compiled :func:`actuate` with no
     delay (its ±τmax clip is inside ±tlim anyway).
     """
     tau = np.asarray(tau, float)

@@ -3,7 +3,7 @@
 
 Paper, "Task-space controller (2 kHz)": τ_cmd = τ_ID + τ_orient with
 τ_ID = φ Jᵀ f_stance + (1 − φ) Jᵀ (Λ ẍ_des + Λ J M⁻¹ G) per leg; see
-:mod:`tsloco.controllers.kernels` for the equations and signs. The controller sees
+:mod:`tsloco.control.laws` for the equations and signs. The controller sees
 only an :class:`~tsloco.robot.EstimatedState` and a
 :class:`~tsloco.dynamics.ReducedDynamics` computed by its own robot model
 (MuJoCo or Pinocchio backend). Torque limits and the actuator model are applied
@@ -14,10 +14,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from tsloco.controllers.gains import Gains
-from tsloco.controllers.kernels import joint_pd_torque, orientation_torque, task_space_torque
+from tsloco.control.gains import Gains
+from tsloco.control.laws import joint_pd_torque, orientation_torque, task_space_torque
 from tsloco.dynamics.core import ReducedDynamics
-from tsloco.robot import EstimatedState
+from tsloco.robot.state import EstimatedState
 
 
 class TaskSpaceController:

@@ -1,7 +1,7 @@
 """Cassie models built from MuJoCo Menagerie's ``agility_cassie`` with ``mujoco.MjSpec``.
 
 Paper: "Robot model for control" (the robot) and the authors' simulator (actuator
-model, see :mod:`tsloco.actuator`). Conventions (shared notes, "Frames and points"):
+model, see :mod:`tsloco.sim.actuator`). Conventions (shared notes, "Frames and points"):
 
 * a sole-midpoint site per foot (``left-foot-sole`` / ``right-foot-sole``), x forward
   and z up when the foot is flat; foot positions, Jacobians, orientations and GRF

@@ -14,9 +14,12 @@ import mujoco
 import numpy as np
 from numba import njit
 
-from tsloco.model import FOOT_SITES, PELVIS, SIDES
+from tsloco.robot.model import FOOT_SITES, PELVIS, SIDES
 
 MOTOR_JOINTS = ("hip-roll", "hip-yaw", "hip-pitch", "knee", "foot")
+HIP_YAW, FOOT = MOTOR_JOINTS.index("hip-yaw"), MOTOR_JOINTS.index("foot")  # held by joint PD (θ)
+# the task-space joints of a leg: they place the foot point (see dynamics/core.py)
+TASK_MOTORS = tuple(MOTOR_JOINTS.index(j) for j in ("hip-roll", "hip-pitch", "knee"))
 PASSIVE_JOINTS = ("shin", "tarsus")  # measured passive joints (encoders), per leg
 SPRING_JOINTS = ("shin", "heel-spring")
 

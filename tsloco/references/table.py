@@ -75,7 +75,7 @@ class RefTable:
     @classmethod
     def standing(cls, m: mujoco.MjModel, period: float = 0.8) -> "RefTable":
         """Stand still at the ``home`` pose: feet where home puts them, F_ref = m g / 2."""
-        from tsloco.robot import RobotIndex, read_state
+        from tsloco.robot.state import RobotIndex, read_state
 
         d = mujoco.MjData(m)
         mujoco.mj_resetDataKeyframe(m, d, 0)

@@ -7,16 +7,20 @@ composes and validates first), so bad values fail fast with a clear message.
 from __future__ import annotations
 
 import math
+import os
 
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
-from tsloco.actuator import ActuatorConfig
-from tsloco.controllers.gains import Gains
+from tsloco.sim.actuator import ActuatorConfig
+from tsloco.control.gains import Gains
 from tsloco.env.cassie_env import ACT_DIM, CassieVecEnv, EnvConfig
 from tsloco.env.rewards import RewardConfig
-from tsloco.loop import ACTIONS
-from tsloco.model import SimVariant
+from tsloco.sim.batch import ACTIONS
+from tsloco.robot.model import SimVariant
+
+
+CONF_DIR = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "conf")
 
 
 class ConfigError(ValueError):
@@ -42,11 +46,11 @@ def sim_variant(cfg) -> tuple[SimVariant, ActuatorConfig]:
 
 def reference_table(cfg):
     """The reference library named by ``cfg.reference``, laid out for the kernel."""
-    from tsloco.reference_table import RefTable
+    from tsloco.references.table import RefTable
 
     r = _plain(cfg.reference)
     if r.get("name") == "standing":
-        from tsloco.model import robot_model
+        from tsloco.robot.model import robot_model
 
         table = RefTable.standing(robot_model())
         return table, table

@@ -18,10 +18,10 @@ import mujoco
 import numpy as np
 from numba import njit
 
-from tsloco.controllers.kernels import TASK_MOTORS, dependent_map_into, leg_operational_space
+from tsloco.dynamics.linalg import dependent_map_into, leg_operational_space
 from tsloco.dynamics.core import Partition
 from tsloco.dynamics.mujoco_backend import GRAVITY, loop_equalities
-from tsloco.robot import RobotIndex, check_frame, yaw_wxyz
+from tsloco.robot.state import TASK_MOTORS, RobotIndex, check_frame, yaw_wxyz
 
 FREE_LIN, FREE_ROT, BALL, HINGE = 0, 1, 2, 3
 
