@@ -11,9 +11,10 @@ from tsloco.sim.actuator import ActuatorConfig
 from tsloco.control.gains import Gains, GainError
 from tsloco.control.task_space import JointPDController, TaskSpaceController
 from tsloco.dynamics import MujocoDynamics, PinocchioDynamics, random_state
-from tsloco.dynamics.mujoco_compiled import LegLayout, leg_task_dynamics_from_data
-from tsloco.sim.batch import BatchLoop, controller_torque
-from tsloco.references.table import F_REF, PHI, Q_MOTOR, X_REF, RefTable
+from tsloco.control.laws import ControlGains, controller_torque
+from tsloco.dynamics.mujoco_compiled import LegLayout, MjArrays, leg_task_dynamics_from_data
+from tsloco.sim.batch import BatchLoop
+from tsloco.references.table import F_REF, N_CHANNELS, PHI, Q_MOTOR, X_REF, RefTable
 from tsloco.robot.state import RobotIndex, heading_rotation, read_state
 from tsloco.sim.single import CassieSim
 
@@ -139,14 +140,12 @@ def test_backends_and_compiled_loop_give_the_same_torques(robot, rng, frame):
         theta = g.theta_ref() + rng.normal(scale=0.1, size=4)
         t_mj = ctl.torque(MujocoDynamics(robot, d).compute(frame=frame), est, x_tgt, F, phi, theta)
         t_pin = ctl.torque(pin_dyn.compute(est, frame=frame), est, x_tgt, F, phi, theta)
-        ref = np.zeros(24)
+        ref = np.zeros(N_CHANNELS)
         ref[F_REF], ref[PHI] = F.ravel(), phi
         residual = np.r_[(x_tgt - 0.0).ravel(), theta - g.theta_ref()]
         mujoco.mj_fullM(robot, d, M)
-        t_kernel, _, _ = controller_torque(
-            True, est.motor_pos, est.motor_vel, ref, residual, g.theta_ref(), d.qpos, d.qvel, M,
-            d.xpos, d.xmat, d.xanchor, d.xaxis, d.site_xpos, d.subtree_com, g.kp_swing, g.kd_swing,
-            g.kp_stance, g.kd_stance, g.kp_orient, g.kd_orient, g.kp_joint10, g.kd_joint10, *layout.args())
+        t_kernel, _, _ = controller_torque(True, est.motor_pos, est.motor_vel, ref, residual,
+                                           MjArrays.of(d, M), layout, ControlGains.from_gains(g))
         scale = np.abs(t_mj).max()
         assert np.abs(t_pin - t_mj).max() <= 1e-6 * scale
         assert np.abs(t_kernel - t_mj).max() <= 1e-9 * scale

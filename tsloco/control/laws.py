@@ -2,9 +2,11 @@
 
 Paper, "Task-space controller (2 kHz)" and "Joint-space baseline". These functions
 take plain arrays, so the Python controllers (either dynamics backend) and the
-whole-loop substep kernel (:mod:`tsloco.sim.batch`) run the very same code.
+whole-loop substep kernel (:mod:`tsloco.sim.batch`, through :func:`controller_torque`)
+run the very same code.
 
-Per leg (heading frame H, conventions.md "Forces and signs"):
+Per leg, in the task-space frame (``action.frame``: pelvis or heading; conventions.md
+"Forces and signs"):
 
 * swing:  ẍ_des = K_P^sw (x_tgt − x) − K_D^sw ẋ;  f_sw = Λ ẍ_des + Λ J M⁻¹ G
 * stance: f_st = K_P^st (x_tgt − x) − K_D^st ẋ − F_ref   (F_ref a GRF; τ = Jᵀ f makes
@@ -15,10 +17,37 @@ Per leg (heading frame H, conventions.md "Forces and signs"):
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 from numba import njit
 
+from tsloco.dynamics.mujoco_compiled import leg_task_dynamics
+from tsloco.references.table import F_REF, PHI, Q_MOTOR, X_REF
 from tsloco.robot.state import FOOT, HIP_YAW, TASK_MOTORS
+
+
+class ControlGains(NamedTuple):
+    """The gains as compiled code takes them (one argument): per-axis task-space gains
+    (3,), orientation PD on {hip yaw, foot} (2,), joint PD over the 10 motors (10,) and
+    the neutral orientation targets θ_neutral (4,: L yaw, L foot, R yaw, R foot)."""
+
+    kp_swing: np.ndarray
+    kd_swing: np.ndarray
+    kp_stance: np.ndarray
+    kd_stance: np.ndarray
+    kp_orient: np.ndarray
+    kd_orient: np.ndarray
+    kp_joint: np.ndarray
+    kd_joint: np.ndarray
+    theta_neutral: np.ndarray
+
+    @classmethod
+    def from_gains(cls, g) -> "ControlGains":
+        """From a :class:`tsloco.control.gains.Gains`."""
+        f = lambda a: np.ascontiguousarray(a, float)  # noqa: E731
+        return cls(f(g.kp_swing), f(g.kd_swing), f(g.kp_stance), f(g.kd_stance), f(g.kp_orient),
+                   f(g.kd_orient), f(g.kp_joint10), f(g.kd_joint10), f(g.theta_ref()))
 
 
 @njit(cache=True)
@@ -58,3 +87,27 @@ def joint_pd_torque(q, qd, q_tgt, kp, kd):
     """Joint-space baseline τ = K_P (q_tgt − q) − K_D q̇ for the 10 motors."""
     return kp * (q_tgt - q) - kd * qd
 
+
+
+@njit(cache=True)
+def controller_torque(task, q, qd, ref, residual, data, lay, gains):
+    """Commanded motor torques (10,) of one tick, plus feet x and targets (2, 3).
+
+    ``q``, ``qd``: motor encoders (10,); ``ref``: the reference row at the current phase
+    (:mod:`tsloco.references.table` channels); ``residual``: the policy's (10,) in the
+    action order of conventions.md; ``data``/``lay``: :class:`~tsloco.dynamics.mujoco_compiled.MjArrays`
+    and :class:`~tsloco.dynamics.mujoco_compiled.LegLayout`; ``gains``: :class:`ControlGains`.
+    Task space: x_target = x_ref + residual[0:6], θ_target = θ_neutral + residual[6:10],
+    τ = τ_ID + τ_orient. Joint space: τ = K_P (q_ref + residual − q) − K_D q̇.
+    """
+    if task:
+        J, Lam, grav, x, xd = leg_task_dynamics(data, lay)
+        x_tgt = (ref[X_REF] + residual[0:6]).reshape(2, 3)
+        F_ref = ref[F_REF].copy().reshape(2, 3)
+        tau = task_space_torque(J, Lam, grav, x, xd, x_tgt, F_ref, ref[PHI].copy(), gains.kp_swing,
+                                gains.kd_swing, gains.kp_stance, gains.kd_stance)
+        tau += orientation_torque(q, qd, gains.theta_neutral + residual[6:10], gains.kp_orient,
+                                  gains.kd_orient)
+        return tau, x, x_tgt
+    tau = joint_pd_torque(q, qd, ref[Q_MOTOR] + residual, gains.kp_joint, gains.kd_joint)
+    return tau, np.zeros((2, 3)), np.zeros((2, 3))

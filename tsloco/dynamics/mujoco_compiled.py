@@ -12,7 +12,7 @@ every output against the Python backends.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import mujoco
 import numpy as np
@@ -21,40 +21,64 @@ from numba import njit
 from tsloco.dynamics.linalg import dependent_map_into, leg_operational_space
 from tsloco.dynamics.core import Partition
 from tsloco.dynamics.mujoco_backend import GRAVITY, loop_equalities
+from tsloco.robot.model import SIDES
 from tsloco.robot.state import TASK_MOTORS, RobotIndex, check_frame, yaw_wxyz
 
 FREE_LIN, FREE_ROT, BALL, HINGE = 0, 1, 2, 3
 
 
-@dataclass
-class LegLayout:
-    """Static index arrays of the model for :func:`leg_task_dynamics`."""
+class MjArrays(NamedTuple):
+    """The ``mjData`` arrays :func:`leg_task_dynamics` reads, 2-D as in ``mjData``
+    (xpos (nbody, 3), xmat (nbody, 9), …), plus the full mass matrix M (nv, nv)."""
+
+    qpos: np.ndarray
+    qvel: np.ndarray
+    M: np.ndarray
+    xpos: np.ndarray
+    xmat: np.ndarray
+    xanchor: np.ndarray
+    xaxis: np.ndarray
+    site_xpos: np.ndarray
+    subtree_com: np.ndarray
+
+    @classmethod
+    def of(cls, d: mujoco.MjData, M: np.ndarray) -> "MjArrays":
+        return cls(d.qpos, d.qvel, M, d.xpos, d.xmat, d.xanchor, d.xaxis, d.site_xpos, d.subtree_com)
+
+
+class LegLayout(NamedTuple):
+    """Static index arrays of the model for :func:`leg_task_dynamics` (a NamedTuple, so
+    compiled code takes it as one argument)."""
 
     leg_dofs: np.ndarray  # (2, 13) tree dofs of each leg
     dep_l: np.ndarray  # (5,) local indices of the loop-dependent dofs
     task_l: np.ndarray  # (3,) local indices of hip roll, hip pitch, knee
-    dof_kind: np.ndarray  # (nv,)
-    dof_jnt: np.ndarray
-    dof_body: np.ndarray
-    dof_sub: np.ndarray  # index within a ball joint (0..2)
-    anc: np.ndarray  # (nbody, nv) dof j moves body b
+    dof_kind: np.ndarray  # (nv,) FREE_LIN, FREE_ROT, BALL or HINGE
+    dof_jnt: np.ndarray  # (nv,) joint of each dof
+    dof_body: np.ndarray  # (nv,) body of each dof
+    dof_sub: np.ndarray  # (nv,) index within a free or ball joint (0..2)
+    moves: np.ndarray  # (nbody, nv) bool: dof j moves body b (j is an ancestor dof of b)
     subtree_mass: np.ndarray
     loop_body: np.ndarray  # (2, 2, 2) leg, loop, end
     loop_anchor: np.ndarray  # (2, 2, 2, 3) local anchor points
     foot_site: np.ndarray  # (2,)
     foot_body: np.ndarray  # (2,)
     pelvis: int
-    pelvis_frame: bool = False  # task-space frame: pelvis (True) or heading (False)
+    pelvis_frame: bool  # task-space frame: pelvis (True) or heading (False)
 
     @classmethod
     def from_model(cls, m: mujoco.MjModel, frame: str = "heading") -> "LegLayout":
         part, idx = Partition.from_model(m), RobotIndex.from_model(m)
-        leg_dofs = np.array([np.arange(6, 19), np.arange(19, 32)])
-        if not np.array_equal(np.sort(np.concatenate([part.dep, part.spring, part.ind[6:]])),
-                              np.arange(6, m.nv)):
-            raise ValueError("unexpected Cassie dof layout")
-        dep_l = np.array([np.where(leg_dofs[0] == j)[0][0] for j in part.dep[:5]])
-        task_l = idx.motor_dof[list(TASK_MOTORS)] - 6
+        # each leg's tree dofs: those of the bodies named after its side; the kernel uses
+        # one set of local indices (task joints, loop-dependent dofs) for both legs
+        side = [m.body(m.dof_bodyid[j]).name.split("-")[0] for j in range(m.nv)]
+        leg_dofs = np.array([[j for j in range(m.nv) if side[j] == s] for s in SIDES])
+        local = [{int(j): i for i, j in enumerate(dofs)} for dofs in leg_dofs]
+        dep = [[local[k][int(j)] for j in part.dep if int(j) in local[k]] for k in range(2)]
+        task = [[local[k][int(idx.motor_dof[5 * k + i])] for i in TASK_MOTORS] for k in range(2)]
+        if dep[0] != dep[1] or task[0] != task[1] or 2 * leg_dofs.shape[1] + 6 != m.nv:
+            raise ValueError("unexpected Cassie dof layout: the legs differ")
+        dep_l, task_l = np.array(dep[0]), np.array(task[0])
         kind = np.empty(m.nv, np.int64)
         sub = np.zeros(m.nv, np.int64)
         for j in range(m.nv):
@@ -67,14 +91,14 @@ class LegLayout:
                 kind[j], sub[j] = BALL, j - adr
             else:
                 kind[j] = HINGE
-        anc = np.zeros((m.nbody, m.nv), np.bool_)
+        moves = np.zeros((m.nbody, m.nv), np.bool_)
         for b in range(m.nbody):
             bb = b
             while bb > 0 and m.body_dofnum[bb] == 0:
                 bb = m.body_parentid[bb]
             j = m.body_dofadr[bb] + m.body_dofnum[bb] - 1 if bb > 0 else -1
             while j >= 0:
-                anc[b, j] = True
+                moves[b, j] = True
                 j = m.dof_parentid[j]
         eqs = loop_equalities(m)
         loop_body = np.zeros((2, 2, 2), np.int64)
@@ -87,16 +111,10 @@ class LegLayout:
             loop_anchor[leg, slot] = (m.eq_data[e, 0:3], m.eq_data[e, 3:6])
         return cls(leg_dofs=leg_dofs, dep_l=dep_l, task_l=task_l, dof_kind=kind,
                    dof_jnt=m.dof_jntid.astype(np.int64), dof_body=m.dof_bodyid.astype(np.int64),
-                   dof_sub=sub, anc=anc, subtree_mass=m.body_subtreemass.copy(),
+                   dof_sub=sub, moves=moves, subtree_mass=m.body_subtreemass.copy(),
                    loop_body=loop_body, loop_anchor=loop_anchor,
                    foot_site=idx.foot_site.astype(np.int64), foot_body=idx.foot_body.astype(np.int64),
                    pelvis=int(idx.pelvis_body), pelvis_frame=check_frame(frame) == "pelvis")
-
-    def args(self):
-        """The arrays in the order :func:`leg_task_dynamics` takes them."""
-        return (self.leg_dofs, self.dep_l, self.task_l, self.dof_kind, self.dof_jnt, self.dof_body,
-                self.dof_sub, self.anc, self.subtree_mass, self.loop_body, self.loop_anchor,
-                self.foot_site, self.foot_body, self.pelvis, self.pelvis_frame)
 
 
 @njit(cache=True)
@@ -121,12 +139,12 @@ def _dof_frame(j, kind, jnt, body, sub, xmat, xanchor, xaxis, axis, anchor):
 
 
 @njit(cache=True)
-def _point_jac_add(J, row, p, b, dofs, cols, axes, anchors, anc, sign):
+def _point_jac_add(J, row, p, b, dofs, cols, axes, anchors, moves, sign):
     """J[row:row+3, i] += sign · ∂p/∂q for the leg dofs cols[i], p a world point on body b
     (column = axis × (p − anchor) if the dof moves body b)."""
     for i in range(cols.shape[0]):
         c = cols[i]
-        if anc[b, dofs[c]]:
+        if moves[b, dofs[c]]:
             a, o = axes[c], anchors[c]
             r0, r1, r2 = p[0] - o[0], p[1] - o[1], p[2] - o[2]
             J[row, i] += sign * (a[1] * r2 - a[2] * r1)
@@ -135,9 +153,9 @@ def _point_jac_add(J, row, p, b, dofs, cols, axes, anchors, anc, sign):
 
 
 @njit(cache=True)
-def _point_jac_into(J, row, p, b, dofs, cols, axes, anchors, anc, sign):
+def _point_jac_into(J, row, p, b, dofs, cols, axes, anchors, moves, sign):
     J[row:row + 3] = 0.0
-    _point_jac_add(J, row, p, b, dofs, cols, axes, anchors, anc, sign)
+    _point_jac_add(J, row, p, b, dofs, cols, axes, anchors, moves, sign)
 
 
 @njit(cache=True)
@@ -148,18 +166,19 @@ def _world_point(xpos, xmat, b, local, p):
 
 
 @njit(cache=True)
-def leg_task_dynamics(qpos, qvel, M, xpos, xmat, xanchor, xaxis, site_xpos, subtree_com,
-                      leg_dofs, dep_l, task_l, kind, jnt, body, sub, anc, subtree_mass,
-                      loop_body, loop_anchor, foot_site, foot_body, pelvis, pelvis_frame):
+def leg_task_dynamics(data, lay):
     """Per-leg J_leg, Λ, gravity term (task joints), x and ẋ in the task-space frame:
     the heading frame, or with ``pelvis_frame`` the pelvis's own (x = Rᵀ(p − p_pelvis),
     ẋ = Rᵀ J_leg q̇_leg: the pelvis's rotation moves the frame with the foot).
 
-    Arrays are mjData's (2-D: xpos (nbody, 3), xmat (nbody, 9), M (nv, nv) full).
-    Returns J (2, 3, 3), Lam (2, 3, 3), grav (2, 3), x (2, 3), xd (2, 3).
+    ``data``: :class:`MjArrays`; ``lay``: :class:`LegLayout`. Returns J (2, 3, 3), Lam (2, 3, 3), grav (2, 3), x (2, 3), xd (2, 3).
     Γ restricted to the task joints is nonzero only on the task and dependent rows
     ("active" dofs), so only those columns of the Jacobians are formed.
     """
+    # every field unpacked once: the inner loops then index plain arrays
+    qpos, qvel, M, xpos, xmat, xanchor, xaxis, site_xpos, com = data
+    (leg_dofs, dep_l, task_l, kind, jnt, body, sub, moves, subtree_mass, loop_body, loop_anchor,
+     foot_site, foot_body, pelvis, pelvis_frame) = lay
     if pelvis_frame:
         R_h = np.empty((3, 3))
         for r in range(3):
@@ -172,9 +191,9 @@ def leg_task_dynamics(qpos, qvel, M, xpos, xmat, xanchor, xaxis, site_xpos, subt
     n = leg_dofs.shape[1]
     nd, nt = dep_l.shape[0], task_l.shape[0]
     na = nd + nt
-    act = np.empty(na, np.int64)  # local indices: task joints first, then dependent dofs
-    act[:nt] = task_l
-    act[nt:] = dep_l
+    active = np.empty(na, np.int64)  # local indices: task joints first, then dependent dofs
+    active[:nt] = task_l
+    active[nt:] = dep_l
     w_pel = np.empty(3)  # pelvis angular velocity in the world
     for r in range(3):
         w_pel[r] = xmat[pelvis, 3 * r] * qvel[3] + xmat[pelvis, 3 * r + 1] * qvel[4] + xmat[pelvis, 3 * r + 2] * qvel[5]
@@ -189,10 +208,11 @@ def leg_task_dynamics(qpos, qvel, M, xpos, xmat, xanchor, xaxis, site_xpos, subt
         for c in range(n):
             _dof_frame(dofs[c], kind, jnt, body, sub, xmat, xanchor, xaxis, axes[c], anchors[c])
         for s in range(2):
-            _world_point(xpos, xmat, loop_body[k, s, 0], loop_anchor[k, s, 0], p1)
-            _world_point(xpos, xmat, loop_body[k, s, 1], loop_anchor[k, s, 1], p2)
-            _point_jac_into(Jc, 3 * s, p1, loop_body[k, s, 0], dofs, act, axes, anchors, anc, 1.0)
-            _point_jac_add(Jc, 3 * s, p2, loop_body[k, s, 1], dofs, act, axes, anchors, anc, -1.0)
+            b1, b2 = loop_body[k, s, 0], loop_body[k, s, 1]
+            _world_point(xpos, xmat, b1, loop_anchor[k, s, 0], p1)
+            _world_point(xpos, xmat, b2, loop_anchor[k, s, 1], p2)
+            _point_jac_into(Jc, 3 * s, p1, b1, dofs, active, axes, anchors, moves, 1.0)
+            _point_jac_add(Jc, 3 * s, p2, b2, dofs, active, axes, anchors, moves, -1.0)
         Gam[:] = 0.0
         for i in range(nt):
             Gam[i, i] = 1.0
@@ -201,26 +221,26 @@ def leg_task_dynamics(qpos, qvel, M, xpos, xmat, xanchor, xaxis, site_xpos, subt
         M_leg[:] = 0.0
         G_leg[:] = 0.0
         for i in range(na):
-            di = dofs[act[i]]
-            a, o = axes[act[i]], anchors[act[i]]
+            di = dofs[active[i]]
+            a, o = axes[active[i]], anchors[active[i]]
             b = body[di]
-            gi = subtree_mass[b] * 9.81 * (a[0] * (subtree_com[b, 1] - o[1]) - a[1] * (subtree_com[b, 0] - o[0]))
+            gi = subtree_mass[b] * 9.81 * (a[0] * (com[b, 1] - o[1]) - a[1] * (com[b, 0] - o[0]))
             for u in range(nt):
                 G_leg[u] += Gam[i, u] * gi
             for j in range(na):
-                mij = M[di, dofs[act[j]]]
+                mij = M[di, dofs[active[j]]]
                 if mij != 0.0:
                     for u in range(nt):
                         gu = Gam[i, u] * mij
                         for w in range(nt):
                             M_leg[u, w] += gu * Gam[j, w]
         p = site_xpos[foot_site[k]]
-        _point_jac_into(J_site, 0, p, foot_body[k], dofs, full, axes, anchors, anc, 1.0)
+        _point_jac_into(J_site, 0, p, foot_body[k], dofs, full, axes, anchors, moves, 1.0)
         J_w[:] = 0.0
         for i in range(na):
             for r in range(3):
                 for u in range(nt):
-                    J_w[r, u] += J_site[r, act[i]] * Gam[i, u]
+                    J_w[r, u] += J_site[r, active[i]] * Gam[i, u]
         J_leg = J_out[k]  # R_hᵀ J_w
         for r in range(3):
             for u in range(nt):
@@ -249,8 +269,7 @@ def leg_task_dynamics_from_data(m: mujoco.MjModel, d: mujoco.MjData, layout: Leg
     if M is None:
         M = np.zeros((m.nv, m.nv))
         mujoco.mj_fullM(m, d, M)
-    return leg_task_dynamics(d.qpos, d.qvel, M, d.xpos, d.xmat, d.xanchor, d.xaxis, d.site_xpos,
-                             d.subtree_com, *layout.args())
+    return leg_task_dynamics(MjArrays.of(d, M), layout)
 
 
 del GRAVITY  # the kernel hard-codes g = 9.81 m/s² like the MuJoCo backend

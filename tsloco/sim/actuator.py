@@ -13,9 +13,27 @@ All quantities are joint-side (N·m, rad/s); ``ωmax`` is the no-load motor spee
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
+
+
+class ActuatorArrays(NamedTuple):
+    """The robot's actuators as compiled code takes them, in motor order (10,):
+    ``tau_max`` (N·m), ``omega_max`` (rad/s), ``gear``, ``actuator_id`` (MuJoCo ids)."""
+
+    tau_max: np.ndarray
+    omega_max: np.ndarray
+    gear: np.ndarray
+    actuator_id: np.ndarray
+    speed_limit: bool
+
+    @classmethod
+    def for_robot(cls, idx, config: "ActuatorConfig") -> "ActuatorArrays":
+        """From a :class:`tsloco.robot.state.RobotIndex` and the actuator configuration."""
+        return cls(idx.torque_limit, idx.max_speed, idx.gear, idx.actuator.astype(np.int64),
+                   bool(config.speed_limit))
 
 
 @njit(cache=True)

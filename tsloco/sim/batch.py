@@ -14,9 +14,9 @@ Per tick and simulation:
 1. ``mj_step1`` (kinematics, mass matrix, …), ``mj_fullM``;
 2. reference at the current phase (x_ref, F_ref, φ, q_ref) from the
    :class:`~tsloco.references.table.RefTable`, advanced by dt / period(v_cmd);
-3. task space: x_target = x_ref + residual[0:6], θ_target = θ_neutral +
-   residual[6:10]; τ = τ_ID + τ_orient.  Joint space: τ = K_P (q_ref + residual −
-   q) − K_D q̇;
+3. the controller (:func:`tsloco.control.laws.controller_torque`): task space
+   x_target = x_ref + residual[0:6], θ_target = θ_neutral + residual[6:10],
+   τ = τ_ID + τ_orient; joint space τ = K_P (q_ref + residual − q) − K_D q̇;
 4. the actuator model (clip, delay line, torque–speed curve) → ``ctrl``;
 5. ``mj_step2``; a non-finite state stops that simulation and flags it.
 """
@@ -24,6 +24,7 @@ Per tick and simulation:
 from __future__ import annotations
 
 import os
+from typing import NamedTuple
 
 import llvmlite.binding
 import mujoco
@@ -33,15 +34,14 @@ from numba import njit, prange
 from numba.core import types
 from numba.extending import intrinsic
 
-from tsloco.sim.actuator import ActuatorConfig
 from tsloco.control.gains import Gains
-from tsloco.control.laws import joint_pd_torque, orientation_torque, task_space_torque
-from tsloco.sim.actuator import actuate
-from tsloco.dynamics.mujoco_compiled import LegLayout, heading_from_quat, leg_task_dynamics
+from tsloco.control.laws import ControlGains, controller_torque
+from tsloco.dynamics.mujoco_compiled import LegLayout, MjArrays, heading_from_quat
+from tsloco.references.table import RefTable, interp_ref
 from tsloco.robot.model import SimVariant, build_model
-from tsloco.sim.tick_sums import FREF, GRF, N_FEATURES, accumulate_features
-from tsloco.references.table import BASE_VX, BASE_VZ, BASE_Z, F_REF, PHI, Q_MOTOR, X_REF, RefTable, interp_ref
 from tsloco.robot.state import RobotIndex
+from tsloco.sim.actuator import ActuatorArrays, ActuatorConfig, actuate
+from tsloco.sim.tick_sums import N_FEATURES, TickSumOptions, accumulate_features, add_grf
 
 ACTIONS = ("task", "joint")
 
@@ -78,104 +78,130 @@ def _as_ptr(typingctx, addr):
     return sig, codegen
 
 
-@njit(cache=True)
-def controller_torque(task, q, qd, ref, residual, theta_ref, qpos, qvel, M, xpos, xmat, xanchor,
-                      xaxis, site_xpos, subtree_com, kp_sw, kd_sw, kp_st, kd_st, kp_o, kd_o, kp_j,
-                      kd_j, leg_dofs, dep_l, task_l, kind, jnt, body, sub, anc, subtree_mass,
-                      loop_body, loop_anchor, foot_site, foot_body, pelvis, pelvis_frame):
-    """Commanded motor torques (10,) of one tick, plus feet x and targets (2, 3).
-
-    ``ref`` is the reference row at the current phase (x_ref, F_ref, φ, q_ref);
-    ``residual`` the policy's (10,) in the action order of conventions.md.
-    """
-    if task:
-        J, Lam, grav, x, xd = leg_task_dynamics(
-            qpos, qvel, M, xpos, xmat, xanchor, xaxis, site_xpos, subtree_com, leg_dofs, dep_l,
-            task_l, kind, jnt, body, sub, anc, subtree_mass, loop_body, loop_anchor, foot_site,
-            foot_body, pelvis, pelvis_frame)
-        x_tgt = (ref[X_REF] + residual[0:6]).reshape(2, 3)
-        F_ref = ref[F_REF].copy().reshape(2, 3)
-        tau = task_space_torque(J, Lam, grav, x, xd, x_tgt, F_ref, ref[PHI].copy(),
-                                kp_sw, kd_sw, kp_st, kd_st)
-        tau += orientation_torque(q, qd, theta_ref + residual[6:10], kp_o, kd_o)
-        return tau, x, x_tgt
-    tau = joint_pd_torque(q, qd, ref[Q_MOTOR] + residual, kp_j, kd_j)
-    return tau, np.zeros((2, 3)), np.zeros((2, 3))
-
-
 # fields of mjData the kernel reads or writes, by address (stable: not in the arena)
 FIELDS = ("qpos", "qvel", "ctrl", "xpos", "xmat", "xanchor", "xaxis", "site_xpos", "subtree_com",
           "qacc", "site_xmat", "sensordata")
+QPOS, QVEL, CTRL, XPOS, XMAT, XANCHOR, XAXIS, SITE_XPOS, SUBTREE_COM, QACC, SITE_XMAT, SENSORDATA = \
+    range(len(FIELDS))
+# model sizes, in the order of SimPointers.dims
+NQ, NV, NU, NBODY, NJNT, NSITE, NSENSORDATA = range(7)
+
+
+class SimPointers(NamedTuple):
+    """Where the N simulations live: ``mjModel*``, one ``mjData*`` per simulation, the
+    addresses of its :data:`FIELDS` (N, len(FIELDS)), the model sizes and a mass-matrix
+    buffer per simulation (N, nv, nv)."""
+
+    model: int
+    data: np.ndarray
+    fields: np.ndarray
+    dims: np.ndarray
+    M: np.ndarray
+
+
+class Commands(NamedTuple):
+    """Per simulation (N,): the policy's residual (N, 10), commanded speed, gait phase
+    and period, and whether it is still running (a diverged one stops)."""
+
+    residual: np.ndarray
+    speed: np.ndarray
+    phase: np.ndarray
+    period: np.ndarray
+    alive: np.ndarray
+
+
+class MotorIndex(NamedTuple):
+    """qpos and qvel addresses of the 10 motors; sensordata addresses of the two feet's GRF."""
+
+    qpos: np.ndarray
+    dof: np.ndarray
+    grf_adr: np.ndarray
+
+
+class DelayLines(NamedTuple):
+    """The actuator model's state per simulation: delay buffers (N, delay + 1, 10), heads (N,)."""
+
+    buffers: np.ndarray
+    heads: np.ndarray
+
+
+class TickLogs(NamedTuple):
+    """Per-tick logs (N, T, ·), written when ``on`` (see :meth:`BatchLoop.run`)."""
+
+    on: bool
+    tau: np.ndarray
+    x: np.ndarray
+    x_target: np.ndarray
+    qpos: np.ndarray
+    qvel: np.ndarray
+    grf: np.ndarray
+    ref: np.ndarray
 
 
 @njit(parallel=True, cache=True)
-def _run(n_ticks, m_ptr, d_ptr, f_ptr, dims, M_buf, task, residual, theta_ref, speed, phase, period,
-         table, speeds, dt, kp_sw, kd_sw, kp_st, kd_st, kp_o, kd_o, kp_j, kd_j,
-         tau_max, omega_max, gear, act_id, speed_limit, buffers, heads, motor_q, motor_d,
-         leg_dofs, dep_l, task_l, kind, jnt, body, sub, anc, subtree_mass, loop_body,
-         loop_anchor, foot_site, foot_body, pelvis, pelvis_frame, alive, log_tau, log_x, log_xtgt, log_on,
-         feat, swing_height, swing_vel_weight, grf_adr, log_qpos, log_qvel, log_grf, log_ref):
-    nq, nv, nu, nbody, njnt, nsite = dims[0], dims[1], dims[2], dims[3], dims[4], dims[5]
-    for e in prange(d_ptr.shape[0]):
+def _run(n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, motors, layout, sums, opts,
+         logs, task):
+    # arrays written inside the prange are unpacked here, outside it: numba 0.68 silently
+    # drops element writes made through a NamedTuple's array attribute inside a prange
+    # (tests/test_env.py replays the delay line and phase against the Python path)
+    phase, alive, heads = cmd.phase, cmd.alive, delay.heads
+    log_on, log_tau, log_x, log_x_target, log_qpos, log_qvel, log_grf, log_ref = logs
+    dims = sims.dims
+    nq, nv, nu, nbody, njnt, nsite = dims[NQ], dims[NV], dims[NU], dims[NBODY], dims[NJNT], dims[NSITE]
+    for e in prange(sims.data.shape[0]):
         if not alive[e]:
             continue
-        qpos = numba.carray(_as_ptr(f_ptr[e, 0]), (nq,))
-        qvel = numba.carray(_as_ptr(f_ptr[e, 1]), (nv,))
-        ctrl = numba.carray(_as_ptr(f_ptr[e, 2]), (nu,))
-        xpos = numba.carray(_as_ptr(f_ptr[e, 3]), (nbody, 3))
-        xmat = numba.carray(_as_ptr(f_ptr[e, 4]), (nbody, 9))
-        xanchor = numba.carray(_as_ptr(f_ptr[e, 5]), (njnt, 3))
-        xaxis = numba.carray(_as_ptr(f_ptr[e, 6]), (njnt, 3))
-        site_xpos = numba.carray(_as_ptr(f_ptr[e, 7]), (nsite, 3))
-        subtree_com = numba.carray(_as_ptr(f_ptr[e, 8]), (nbody, 3))
-        qacc = numba.carray(_as_ptr(f_ptr[e, 9]), (nv,))
-        site_xmat = numba.carray(_as_ptr(f_ptr[e, 10]), (nsite, 9))
-        sensordata = numba.carray(_as_ptr(f_ptr[e, 11]), (dims[6],))
-        M = M_buf[e]
+        m_ptr, d_ptr, f = sims.model, sims.data[e], sims.fields[e]
+        qpos = numba.carray(_as_ptr(f[QPOS]), (nq,))
+        qvel = numba.carray(_as_ptr(f[QVEL]), (nv,))
+        ctrl = numba.carray(_as_ptr(f[CTRL]), (nu,))
+        site_xpos = numba.carray(_as_ptr(f[SITE_XPOS]), (nsite, 3))
+        qacc = numba.carray(_as_ptr(f[QACC]), (nv,))
+        site_xmat = numba.carray(_as_ptr(f[SITE_XMAT]), (nsite, 9))
+        sensordata = numba.carray(_as_ptr(f[SENSORDATA]), (dims[NSENSORDATA],))
+        M = sims.M[e]
+        data = MjArrays(qpos, qvel, M, numba.carray(_as_ptr(f[XPOS]), (nbody, 3)),
+                        numba.carray(_as_ptr(f[XMAT]), (nbody, 9)),
+                        numba.carray(_as_ptr(f[XANCHOR]), (njnt, 3)),
+                        numba.carray(_as_ptr(f[XAXIS]), (njnt, 3)), site_xpos,
+                        numba.carray(_as_ptr(f[SUBTREE_COM]), (nbody, 3)))
         vel6 = np.empty(6)
         site_vel = np.empty((2, 3))
-        feat[e] = 0.0
+        grf = np.empty(6)
+        acc = sums[e]
+        acc[:] = 0.0
         q = np.empty(10)
         qd = np.empty(10)
         for t in range(n_ticks):
-            _mj_step1(m_ptr, d_ptr[e])
+            _mj_step1(m_ptr, d_ptr)
             for i in range(10):
-                q[i] = qpos[motor_q[i]]
-                qd[i] = qvel[motor_d[i]]
-            ref = interp_ref(table, speeds, speed[e], phase[e])
+                q[i] = qpos[motors.qpos[i]]
+                qd[i] = qvel[motors.dof[i]]
+            ref = interp_ref(table, speeds, cmd.speed[e], phase[e])
             for k in range(2):
-                _mj_objectVelocity(m_ptr, d_ptr[e], _OBJ_SITE, foot_site[k], vel6.ctypes.data, 0)
+                _mj_objectVelocity(m_ptr, d_ptr, _OBJ_SITE, layout.foot_site[k], vel6.ctypes.data, 0)
                 site_vel[k] = vel6[3:6]
-            accumulate_features(feat[e], qpos, qvel, qacc, site_xpos, site_xmat, site_vel, foot_site,
-                                ref[PHI], ref[BASE_Z], ref[BASE_VX], ref[BASE_VZ], swing_height,
-                                swing_vel_weight)
-            for c in range(6):
-                feat[e, FREF + c] += ref[F_REF][c]
+            accumulate_features(acc, qpos, qvel, qacc, site_xpos, site_xmat, site_vel, layout.foot_site,
+                                ref, opts)
             if task:
-                _mj_fullM(m_ptr, d_ptr[e], M.ctypes.data)
-            tau, x, x_tgt = controller_torque(
-                task, q, qd, ref, residual[e], theta_ref, qpos, qvel, M, xpos, xmat, xanchor, xaxis,
-                site_xpos, subtree_com, kp_sw, kd_sw, kp_st, kd_st, kp_o, kd_o, kp_j, kd_j,
-                leg_dofs, dep_l, task_l, kind, jnt, body, sub, anc, subtree_mass, loop_body,
-                loop_anchor, foot_site, foot_body, pelvis, pelvis_frame)
+                _mj_fullM(m_ptr, d_ptr, M.ctypes.data)
+            tau, x, x_tgt = controller_torque(task, q, qd, ref, cmd.residual[e], data, layout, gains)
+            applied, heads[e] = actuate(tau, qd, actuators.tau_max, actuators.omega_max,
+                                        delay.buffers[e], heads[e], actuators.speed_limit)
+            for i in range(10):
+                ctrl[actuators.actuator_id[i]] = applied[i] / actuators.gear[i]
             if log_on:
                 log_x[e, t] = x.ravel()
-                log_xtgt[e, t] = x_tgt.ravel()
+                log_x_target[e, t] = x_tgt.ravel()
                 log_qpos[e, t] = qpos
                 log_qvel[e, t] = qvel
                 log_ref[e, t] = ref
-            applied, heads[e] = actuate(tau, qd, tau_max, omega_max, buffers[e], heads[e], speed_limit)
-            for i in range(10):
-                ctrl[act_id[i]] = applied[i] / gear[i]
-            if log_on:
                 log_tau[e, t] = applied
-            _mj_step2(m_ptr, d_ptr[e])
-            for k in range(2):  # this step's GRF (world, on the foot) from the contact sensors
-                for c in range(3):
-                    feat[e, GRF + 3 * k + c] += sensordata[grf_adr[k] + c]
-                    if log_on:
-                        log_grf[e, t, 3 * k + c] = sensordata[grf_adr[k] + c]
-            phase[e] = (phase[e] + dt / period[e]) % 1.0
+            _mj_step2(m_ptr, d_ptr)
+            add_grf(acc, sensordata, motors.grf_adr, grf)  # this step's GRF
+            if log_on:
+                log_grf[e, t] = grf
+            phase[e] = (phase[e] + dt / cmd.period[e]) % 1.0
             ok = True
             for i in range(nv):
                 if not np.isfinite(qvel[i]) or abs(qvel[i]) > 1e4:
@@ -183,7 +209,7 @@ def _run(n_ticks, m_ptr, d_ptr, f_ptr, dims, M_buf, task, residual, theta_ref, s
             if not ok:
                 alive[e] = False
                 break
-        _mj_kinematics(m_ptr, d_ptr[e])  # positions (sites) consistent with the final qpos
+        _mj_kinematics(m_ptr, d_ptr)  # positions (sites) consistent with the final qpos
 
 
 @njit(cache=True)
@@ -191,12 +217,12 @@ def _observe(obs, f_ptr, dims, speed, phase, motor_q, motor_d, passive_q, passiv
     """The policy's observation of every simulation, compiled (layout: tsloco.env.cassie_env):
     v_cmd, base linear/angular velocity, quaternion, motor and passive encoders, feet relative
     to the pelvis in the heading frame, sin/cos of 2π·phase."""
-    nq, nv, nbody, nsite = dims[0], dims[1], dims[3], dims[5]
+    nq, nv, nbody, nsite = dims[NQ], dims[NV], dims[NBODY], dims[NSITE]
     for e in range(obs.shape[0]):
-        qpos = numba.carray(_as_ptr(f_ptr[e, 0]), (nq,))
-        qvel = numba.carray(_as_ptr(f_ptr[e, 1]), (nv,))
-        xpos = numba.carray(_as_ptr(f_ptr[e, 3]), (nbody, 3))
-        site_xpos = numba.carray(_as_ptr(f_ptr[e, 7]), (nsite, 3))
+        qpos = numba.carray(_as_ptr(f_ptr[e, QPOS]), (nq,))
+        qvel = numba.carray(_as_ptr(f_ptr[e, QVEL]), (nv,))
+        xpos = numba.carray(_as_ptr(f_ptr[e, XPOS]), (nbody, 3))
+        site_xpos = numba.carray(_as_ptr(f_ptr[e, SITE_XPOS]), (nsite, 3))
         o = obs[e]
         o[0] = speed[e]
         for i in range(6):
@@ -250,17 +276,19 @@ class BatchLoop:
         self.dt = float(self.m.opt.timestep)
         self.threads = threads or numba.config.NUMBA_NUM_THREADS
         m = self.m
-        self.dims = np.array([m.nq, m.nv, m.nu, m.nbody, m.njnt, m.nsite, m.nsensordata], np.int64)
-        self.d_ptr = np.array([d._address for d in self.datas], np.intp)
-        self.f_ptr = np.array([[getattr(d, f).ctypes.data for f in FIELDS] for d in self.datas], np.intp)
-        self.M_buf = np.zeros((n_envs, m.nv, m.nv))
-        self.buffers = np.zeros((n_envs, self.act_cfg.delay_ticks + 1, 10))
-        self.heads = np.zeros(n_envs, np.int64)
-        self.speed = np.zeros(n_envs)
-        self.phase = np.zeros(n_envs)
-        self.period = np.full(n_envs, self.reference.period(0.0))
-        self.alive = np.ones(n_envs, np.bool_)
-        self.residual = np.zeros((n_envs, 10))
+        dims = np.array([m.nq, m.nv, m.nu, m.nbody, m.njnt, m.nsite, m.nsensordata], np.int64)
+        self.sims = SimPointers(m._address, np.array([d._address for d in self.datas], np.intp),
+                                np.array([[getattr(d, f).ctypes.data for f in FIELDS] for d in self.datas],
+                                         np.intp), dims, np.zeros((n_envs, m.nv, m.nv)))
+        self.cmd = Commands(np.zeros((n_envs, 10)), np.zeros(n_envs), np.zeros(n_envs),
+                            np.full(n_envs, self.reference.period(0.0)), np.ones(n_envs, np.bool_))
+        # the same arrays under their own names
+        self.residual, self.speed, self.phase, self.period, self.alive = self.cmd
+        self.delay = DelayLines(np.zeros((n_envs, self.act_cfg.delay_ticks + 1, 10)), np.zeros(n_envs, np.int64))
+        self.buffers, self.heads = self.delay
+        self.actuators = ActuatorArrays.for_robot(self.idx, self.act_cfg)
+        self.motors = MotorIndex(self.idx.motor_qpos.astype(np.int64), self.idx.motor_dof.astype(np.int64),
+                                 self.idx.grf_sensor_adr.astype(np.int64))
         self.features = np.zeros((n_envs, N_FEATURES))
         for e in range(n_envs):
             self.reset(e)
@@ -270,7 +298,7 @@ class BatchLoop:
         layout of :mod:`tsloco.env.cassie_env`)."""
         out = np.empty((self.n, 47)) if out is None else out
         idx = self.idx
-        _observe(out, self.f_ptr, self.dims, self.speed, self.phase, idx.motor_qpos.astype(np.int64),
+        _observe(out, self.sims.fields, self.sims.dims, self.speed, self.phase, idx.motor_qpos.astype(np.int64),
                  idx.motor_dof.astype(np.int64), idx.passive_qpos.astype(np.int64),
                  idx.passive_dof.astype(np.int64), idx.foot_site.astype(np.int64), int(idx.pelvis_body))
         return out
@@ -283,8 +311,8 @@ class BatchLoop:
         if qvel is not None:
             d.qvel[:] = qvel
         mujoco.mj_forward(self.m, d)
-        self.buffers[e] = 0.0
-        self.heads[e] = 0
+        self.delay.buffers[e] = 0.0
+        self.delay.heads[e] = 0
         self.speed[e], self.phase[e] = speed, phase % 1.0
         self.period[e] = self.reference.period(speed)
         self.alive[e] = True
@@ -303,26 +331,16 @@ class BatchLoop:
         """
         if residual is not None:
             self.residual[:] = residual
-        g, a = self.gains, self.act_cfg
-        T = n_ticks if log else 1
-        m = self.m
-        log_tau = np.zeros((self.n, T, 10))
-        log_x = np.zeros((self.n, T, 6))
-        log_xt = np.zeros((self.n, T, 6))
-        log_q, log_v = np.zeros((self.n, T, m.nq)), np.zeros((self.n, T, m.nv))
-        log_grf, log_ref = np.zeros((self.n, T, 6)), np.zeros((self.n, T, self.reference.table.shape[2]))
+        T, m, n = (n_ticks if log else 1), self.m, self.n
+        logs = TickLogs(bool(log), np.zeros((n, T, 10)), np.zeros((n, T, 6)), np.zeros((n, T, 6)),
+                        np.zeros((n, T, m.nq)), np.zeros((n, T, m.nv)), np.zeros((n, T, 6)),
+                        np.zeros((n, T, self.reference.table.shape[2])))
         numba.set_num_threads(min(self.threads, numba.config.NUMBA_NUM_THREADS))
-        ref = self.reference
-        _run(n_ticks, self.m._address, self.d_ptr, self.f_ptr, self.dims, self.M_buf,
-             self.action == "task", self.residual, g.theta_ref(), self.speed, self.phase, self.period,
-             ref.table, ref.speeds, self.dt, g.kp_swing, g.kd_swing, g.kp_stance, g.kd_stance,
-             g.kp_orient, g.kd_orient, g.kp_joint10, g.kd_joint10, self.idx.torque_limit,
-             self.idx.max_speed, self.idx.gear, self.idx.actuator.astype(np.int64), a.speed_limit,
-             self.buffers, self.heads, self.idx.motor_qpos.astype(np.int64),
-             self.idx.motor_dof.astype(np.int64), *self.layout.args(), self.alive,
-             log_tau, log_x, log_xt, log, self.features, swing_height, swing_vel_weight,
-             self.idx.grf_sensor_adr.astype(np.int64), log_q, log_v, log_grf, log_ref)
+        _run(n_ticks, self.sims, self.cmd, self.reference.table, self.reference.speeds, self.dt,
+             ControlGains.from_gains(self.gains), self.actuators, self.delay, self.motors, self.layout,
+             self.features, TickSumOptions(float(swing_height), bool(swing_vel_weight)), logs,
+             self.action == "task")
         if log:
-            return {"tau": log_tau, "x": log_x, "x_target": log_xt, "qpos": log_q, "qvel": log_v,
-                    "grf": log_grf, "ref": log_ref}
+            return {"tau": logs.tau, "x": logs.x, "x_target": logs.x_target, "qpos": logs.qpos,
+                    "qvel": logs.qvel, "grf": logs.grf, "ref": logs.ref}
         return None
