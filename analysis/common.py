@@ -1,7 +1,7 @@
 """Shared helpers of the analysis scripts (Duan et al., ICRA 2021, "Experiments").
 
-Configuration composition (the training config ``conf/train.yaml``), run-directory
-discovery and loading (``metrics.csv``, ``.hydra/config.yaml``), output files
+The training configuration ``conf/train.yaml`` (:func:`tsloco.config.compose`), run
+directories (:mod:`tsloco.runs`: discovery, ``metrics.csv``, ``.hydra/config.yaml``), output files
 (figures with the Agg backend, JSON, CSV) and input errors that name what is wrong.
 """
 
@@ -24,7 +24,6 @@ if ROOT not in sys.path:  # `python analysis/<script>.py` from anywhere
     sys.path.insert(0, ROOT)
 from tsloco.robot.state import heading_yaw  # noqa: E402
 
-CONF_DIR = os.path.join(ROOT, "conf")
 FIGURES = os.path.join("outputs", "figures")
 SPACES = ("task", "joint")
 SPACE_COLORS = {"task": "tab:blue", "joint": "tab:red"}
@@ -52,28 +51,24 @@ def cli(parse_args, run, report, argv=None):
 
 
 # --- configuration --------------------------------------------------------------------
-def compose(overrides: list[str]):
+def train_config(overrides: list[str]):
     """The training configuration ``conf/train.yaml`` with Hydra overrides (no run dir)."""
-    from hydra import compose as hydra_compose
-    from hydra import initialize_config_dir
-    from hydra.core.global_hydra import GlobalHydra
     from hydra.errors import HydraException
     from omegaconf.errors import OmegaConfBaseException
 
-    if GlobalHydra.instance().is_initialized():
-        GlobalHydra.instance().clear()
+    from tsloco.config import compose, compose_error
+
     try:
-        with initialize_config_dir(config_dir=CONF_DIR, version_base=None):
-            return hydra_compose("train", overrides=list(overrides))
+        return compose("train", overrides)
     except (HydraException, OmegaConfBaseException) as exc:
-        raise AnalysisError(f"configuration {overrides}: {exc}") from None
+        raise AnalysisError(f"configuration {overrides}: {compose_error(exc)}") from None
 
 
 def make_env(overrides: list[str], seed: int):
     """A ``CassieVecEnv`` built from the training configuration (validated first)."""
     from tsloco.config import ConfigError, make_env as _make_env, validate
 
-    cfg = compose(overrides)
+    cfg = train_config(overrides)
     try:
         validate(cfg)
     except ConfigError as exc:
@@ -81,67 +76,36 @@ def make_env(overrides: list[str], seed: int):
     return _make_env(cfg, seed=seed), cfg
 
 
-# --- run directories ----------------------------------------------------------------------
-def is_run(path: str) -> bool:
-    return os.path.isfile(os.path.join(path, "metrics.csv"))
-
-
+# --- run directories (tsloco.runs) -------------------------------------------------------
 def find_runs(paths: list[str]) -> list[str]:
     """Run directories (holding ``metrics.csv``) from run dirs, ``pretrained:<name>`` and sweep
-    dirs (searched 2 deep)."""
-    from tsloco import policies
+    dirs (searched 2 deep); sweep members without metrics.csv yet are left out."""
+    from tsloco.runs import RunError, find_runs as _find_runs
 
-    runs = []
-    for p in paths:
-        if p.startswith(policies.PREFIX):
-            try:
-                p = policies.resolve(p)
-            except policies.PolicyNotFound as exc:
-                raise AnalysisError(str(exc)) from None
-        p = os.path.abspath(os.path.expanduser(p))
-        if not os.path.isdir(p):
-            raise AnalysisError(f"{p} is not a directory")
-        if is_run(p):
-            runs.append(p)
-            continue
-        found = []
-        for root, dirs, _ in os.walk(p):
-            dirs[:] = sorted(d for d in dirs if not d.startswith("."))
-            if is_run(root):
-                found.append(root)
-                dirs[:] = []
-            elif root[len(p):].count(os.sep) >= 2:
-                dirs[:] = []
-        if not found:
-            raise AnalysisError(f"{p} holds no training run (no metrics.csv in it or its subdirectories)")
-        runs += found
-    return sorted(dict.fromkeys(runs))
-
-
-def run_config(run: str):
-    """The resolved Hydra config of a run (``.hydra/config.yaml``)."""
-    from omegaconf import OmegaConf
-
-    path = os.path.join(run, ".hydra", "config.yaml")
-    if not os.path.isfile(path):
-        raise AnalysisError(f"{run}: no .hydra/config.yaml (cannot tell its action space and seed)")
-    return OmegaConf.load(path)
+    try:
+        return _find_runs(paths)[0]
+    except RunError as exc:
+        raise AnalysisError(str(exc)) from None
 
 
 def run_info(run: str) -> dict:
     """action space, seed and horizon of a training run."""
-    cfg = run_config(run)
+    from tsloco.runs import RunError, run_summary
+
     try:
-        space = str(cfg.action.name)
-    except Exception:  # noqa: BLE001 - any missing key
-        raise AnalysisError(f"{run}: .hydra/config.yaml has no action.name") from None
-    seed = int(cfg.get("seed", 0))
-    horizon = int(cfg.env.episode_steps) if "env" in cfg and "episode_steps" in cfg.env else 150
-    return {"run": run, "space": space, "seed": seed, "horizon": horizon}
+        info = run_summary(run)
+    except RunError as exc:
+        raise AnalysisError(str(exc)) from None
+    if info["horizon"] is None:  # a run without env.episode_steps: the training default
+        from tsloco.defaults import conf_values
+
+        info["horizon"] = int(conf_values("train.yaml", "env")["episode_steps"])
+    horizon = info["horizon"]
+    return {"run": run, "space": info["action"], "seed": info["seed"], "horizon": horizon}
 
 
 def load_metrics(run: str, required=("iteration", "samples", "wall_time_s", "mean_reward")) -> pd.DataFrame:
-    from tsloco.training.run_files import MetricsError, read_metrics
+    from tsloco.runs import MetricsError, read_metrics
 
     try:
         return read_metrics(run, required)
@@ -211,17 +175,18 @@ def resolve_policy(value: str, space: str) -> dict:
     """``--task`` / ``--joint`` argument: a training run (dir or .pt) of that space, or ``zero``."""
     if value == "zero":
         return {"space": space, "policy": "zero", "run": None, "checkpoint": None, "label": f"{space} (zero residual)"}
-    from tsloco.training.run_files import CheckpointError, resolve_checkpoint
+    from tsloco.runs import CheckpointError, open_run
 
     try:
-        run, ckpt = resolve_checkpoint(value)
+        run = open_run(value)
     except CheckpointError as exc:
         raise AnalysisError(f"--{space}: {exc}") from None
-    info = run_info(run)
-    if info["space"] != space:
-        raise AnalysisError(f"--{space}: {run} is a {info['space']}-space run")
-    return {"space": space, "policy": "checkpoint", "run": run, "checkpoint": ckpt,
-            "label": f"{space} ({os.path.basename(run)})", "seed": info["seed"]}
+    trained = str(run.config.action.name)
+    if trained != space:
+        raise AnalysisError(f"--{space}: {run.run_dir} is a {trained}-space run")
+    return {"space": space, "policy": "checkpoint", "run": run.run_dir, "checkpoint": run.checkpoint,
+            "iteration": run.iteration, "label": f"{space} ({os.path.basename(run.run_dir)})",
+            "seed": int(run.config.get("seed", 0))}
 
 
 def speed_sweep(pol: dict, speeds, seconds: float, episodes: int, seed: int, out: str, fresh: bool = False,
@@ -237,7 +202,7 @@ def speed_sweep(pol: dict, speeds, seconds: float, episodes: int, seed: int, out
     from omegaconf import OmegaConf
 
     from tsloco.eval import EvalError, run_eval
-    from tsloco.training.run_files import CheckpointError, load_checkpoint_dict
+    from tsloco.runs import CheckpointError
 
     opts = {"speeds": [float(v) for v in speeds], "seconds": float(seconds), "episodes": int(episodes),
             "seed": int(seed), "sim": sim, "rate": "control", "policy": pol["policy"]}
@@ -245,7 +210,7 @@ def speed_sweep(pol: dict, speeds, seconds: float, episodes: int, seed: int, out
     tag = f"speed_sweep_{key}"
     it = None
     if pol["run"]:
-        it = int(load_checkpoint_dict(pol["checkpoint"]).get("iter", 0))
+        it = pol["iteration"]
         from tsloco.policies import output_dir
 
         target = os.path.join(output_dir(pol["run"]), "eval", f"{tag}_it{it}")

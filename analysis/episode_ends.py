@@ -31,7 +31,7 @@ import pandas as pd
 
 if __package__ in (None, ""):
     sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-from analysis.common import AnalysisError, cli, compose, out_dir, write_json  # noqa: E402
+from analysis.common import AnalysisError, cli, out_dir, train_config, write_json  # noqa: E402
 
 CAUSES = ("time_out", "height", "tilt", "diverged", "nan_action")
 
@@ -57,43 +57,35 @@ def parse_args(argv=None):
 
 def build(a):
     """(environment with --episodes simulations, act(obs) -> actions, label, configuration)."""
-    from omegaconf import OmegaConf
-
     from tsloco.config import ConfigError, make_env, validate
 
+    run = None
     if a.policy == "zero":
         ov = [f"action={a.action}", *([f"action.frame={a.frame}"] if a.frame else []), *a.override]
-        cfg = compose(ov)
+        cfg = train_config(ov)
         label = f"zero_{a.action}" + (f"_{cfg.action.frame}" if a.action == "task" else "")
-        act = None
     else:
-        from tsloco.eval.rollout import load_actor, policy_fn
-        from tsloco.training.run_files import CheckpointError, load_checkpoint_dict, resolve_checkpoint
-        from tsloco.config import ppo_config
+        from tsloco.runs import CheckpointError, open_run
 
         try:
-            run, ckpt = resolve_checkpoint(a.policy)
-            state = load_checkpoint_dict(ckpt)
+            run = open_run(a.policy)
         except CheckpointError as exc:
             raise AnalysisError(f"--policy: {exc}") from None
-        path = os.path.join(run, ".hydra", "config.yaml")
-        if not os.path.isfile(path):
-            raise AnalysisError(f"--policy: {run} has no .hydra/config.yaml")
-        cfg = OmegaConf.load(path)
-        label = f"{os.path.basename(run)}_it{int(state.get('iter', 0))}"
-        act = (cfg, state, ppo_config, load_actor, policy_fn)
+        cfg = run.config_copy()
+        label = f"{os.path.basename(run.run_dir)}_it{run.iteration}"
     cfg.env.num_envs, cfg.env.workers = int(a.episodes), None
     try:
         validate(cfg)
     except ConfigError as exc:
         raise AnalysisError(f"invalid configuration: {exc}") from None
     env = make_env(cfg, seed=a.seed)
-    if act is None:
-        fn = lambda obs: np.zeros((len(obs), env.num_actions))  # noqa: E731
+    if run is None:
+        policy = lambda obs: np.zeros((len(obs), env.num_actions))  # noqa: E731
     else:
-        cfg_, state, ppo_config, load_actor, policy_fn = act
-        fn = policy_fn(load_actor(ppo_config(cfg_, env.num_envs), state))
-    return env, fn, label, cfg
+        from tsloco.eval.rollout import policy_fn
+
+        policy = policy_fn(run.actor())
+    return env, policy, label, cfg
 
 
 def _leg_geoms(m) -> tuple[np.ndarray, np.ndarray]:

@@ -42,7 +42,7 @@ from tqdm import tqdm
 
 if __package__ in (None, ""):
     sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-from analysis.common import AnalysisError, cli, compose, make_env, out_dir, save_figure, write_json  # noqa: E402
+from analysis.common import AnalysisError, cli, make_env, out_dir, save_figure, train_config, write_json  # noqa: E402
 from tsloco.robot.state import pelvis_tilt_deg  # noqa: E402
 
 FEET = slice(39, 45)  # OBS_LAYOUT "feet_pos": L x y z, R x y z
@@ -326,7 +326,7 @@ def run(a) -> dict:
     if len(set(variants)) != len(variants):
         raise AnalysisError("--variants: duplicate entries")
     out = out_dir(a.out, "noise_coverage")
-    cfg = compose([f"reference={a.reference}"])
+    cfg = train_config([f"reference={a.reference}"])
     states = initial_states(a.init_states, tuple(cfg.env.speed_range), a.seed)
     df, stats = collect(variants, a.samples, states, a.reference, a.num_envs, a.workers, a.seed)
     summary = summarize(df, variants, stats, a.cell, a.upright_tilt)

@@ -72,12 +72,13 @@ def test_zero_policy_cli_writes_documented_table_rrd_and_yaml(tmp_path):
 def test_table_matches_what_the_policy_observed(tmp_path, frame):
     """Each row's state is the observation the policy acted on (independent code path);
     targets are x_ref + residual, rotated from the controller's frame into the heading frame."""
-    from tsloco.eval import compose_eval, episode_table, rollout
+    from tsloco.config import compose, make_env
+    from tsloco.eval import episode_table, rollout
     from tsloco.eval.api import run_config
-    from tsloco.config import make_env
     from tsloco.viz.robot import Kinematics
 
-    cfg = compose_eval(["policy=zero", "speeds=[0.8]", "seconds=0.5", f"reference={REF}", f"action.frame={frame}"])
+    cfg = compose("eval", ["policy=zero", "speeds=[0.8]", "seconds=0.5", f"reference={REF}",
+                           f"action.frame={frame}"])
     base, info = run_config(cfg)
     env = make_env(base)
     env.reset_all([0.8], [0.3])
@@ -149,7 +150,7 @@ def test_checkpoint_eval_reloads_the_runs_configuration(joint_run, tmp_path):
 
 def test_missing_or_invalid_checkpoints_give_clear_errors(tmp_path, joint_run):
     from tsloco.eval import EvalError, run_eval
-    from tsloco.training.run_files import CheckpointError
+    from tsloco.runs import CheckpointError
 
     with pytest.raises(CheckpointError, match="does not exist"):
         run_eval(checkpoint=tmp_path / "nope.pt")

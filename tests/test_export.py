@@ -12,19 +12,15 @@ import torch
 @pytest.fixture(scope="module")
 def run_dir(tmp_path_factory):
     """A 1-iteration training run written by TslocoRunner itself (in-process, no Hydra app)."""
-    from hydra import compose, initialize_config_dir
     from omegaconf import OmegaConf
 
-    from tsloco.config import CONF_DIR
+    from tsloco.config import compose, make_env, ppo_config, reference_table
     from tsloco.training.run_files import write_manifest
     from tsloco.training.runner import TslocoRunner
-    from tsloco.config import make_env, ppo_config, reference_table
 
     run = tmp_path_factory.mktemp("run")
-    with initialize_config_dir(config_dir=CONF_DIR, version_base=None):
-        cfg = compose("train", overrides=["env.num_envs=2", "env.workers=1", "ppo.samples_per_iteration=40",
-                                          "ppo.minibatch_size=20", "reference=standing", "action.scale=0.5",
-                                          "ppo.obs_normalization=true"])
+    cfg = compose("train", ["env.num_envs=2", "env.workers=1", "ppo.samples_per_iteration=40", "ppo.minibatch_size=20",
+                            "reference=standing", "action.scale=0.5", "ppo.obs_normalization=true"])
     os.makedirs(run / ".hydra")
     OmegaConf.save(cfg, run / ".hydra" / "config.yaml")
     torch.manual_seed(0)

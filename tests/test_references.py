@@ -246,14 +246,10 @@ def test_swing_height_override_keeps_ik_consistent(lib, robot, rng):
 
 def test_reference_robot_mass_reaches_the_library_through_the_config():
     """conf/reference/default.yaml's robot_mass scales F_ref (it used to be dropped)."""
-    from hydra import compose, initialize_config_dir
-
+    from tsloco.config import compose, reference_table
     from tsloco.references.table import F_REF
-    from tsloco.config import CONF_DIR
-    from tsloco.config import reference_table
 
-    with initialize_config_dir(config_dir=CONF_DIR, version_base=None):
-        tables = [reference_table(compose("train", overrides=ov)) for ov in ([], ["reference.robot_mass=30.0"])]
+    tables = [reference_table(compose("train", ov)) for ov in ([], ["reference.robot_mass=30.0"])]
     (t0, lib0), (t1, lib1) = tables
     assert lib1.robot_mass == 30.0 and lib0.robot_mass != 30.0
     np.testing.assert_allclose(t1.table[:, :, F_REF] * lib0.robot_mass, t0.table[:, :, F_REF] * 30.0, rtol=1e-12)

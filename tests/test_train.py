@@ -165,7 +165,7 @@ def test_corrupt_latest_checkpoint_falls_back_to_the_newest_intact_one(tmp_path)
 
 
 def test_metrics_truncate_drops_later_repeated_and_half_written_rows(tmp_path):
-    from tsloco.training.runner import MetricsCSV
+    from tsloco.training.run_files import MetricsCSV
 
     path = tmp_path / "metrics.csv"
     path.write_text("iteration,samples,mean_reward\n1,40,1.0\n2,80,2.0\n2,80,2.0\n3,120,3.0\n4,16")

@@ -1,30 +1,64 @@
 """From the Hydra configuration to validated parts: env, gains, reward, PPO config.
 
-Everything is checked here, before any run directory exists (``tsloco.train``
-composes and validates first), so bad values fail fast with a clear message.
+:func:`compose` is the one way to compose ``conf/`` (``train.yaml``, ``eval.yaml``)
+outside a Hydra app: the commands' checks before any directory exists, the analysis
+scripts, the benchmark and the tests. Everything is checked here, before any run
+directory exists (``tsloco.train`` composes and validates first), so bad values fail
+fast with a clear message.
 """
 
 from __future__ import annotations
 
 import math
-import os
 
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
 from tsloco.sim.actuator import ActuatorConfig
 from tsloco.control.gains import Gains
+from tsloco.defaults import CONF_DIR
 from tsloco.env.cassie_env import ACT_DIM, CassieVecEnv, EnvConfig
 from tsloco.env.rewards import RewardConfig
 from tsloco.sim.batch import ACTIONS
 from tsloco.robot.model import SimVariant
 
 
-CONF_DIR = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "conf")
-
-
 class ConfigError(ValueError):
     """An invalid configuration value (message names the key)."""
+
+
+def compose(config_name: str = "train", overrides=()) -> DictConfig:
+    """``conf/<config_name>.yaml`` composed with Hydra ``overrides`` (``key=value`` strings).
+
+    Works inside a running Hydra app too (a training's callbacks): the app's global
+    Hydra state is restored afterwards. Hydra's own exceptions pass through.
+    """
+    from hydra import compose as hydra_compose
+    from hydra import initialize_config_dir
+    from hydra.core.global_hydra import GlobalHydra
+
+    hydra = GlobalHydra.instance()
+    running = hydra.hydra if hydra.is_initialized() else None
+    hydra.clear()
+    try:
+        with initialize_config_dir(config_dir=CONF_DIR, version_base=None):
+            return hydra_compose(config_name, overrides=list(overrides))
+    finally:
+        if running is not None:
+            hydra.clear()
+            hydra.initialize(running)
+
+
+def compose_error(exc: Exception) -> str:
+    """One line for an error of :func:`compose`; an unknown group choice lists the valid ones."""
+    from hydra.errors import MissingConfigException
+
+    if isinstance(exc, MissingConfigException):
+        options, name = getattr(exc, "options", None), getattr(exc, "missing_cfg_file", "") or ""
+        if options and "/" in name:
+            group, choice = name.rsplit("/", 1)
+            return f"unknown {group} {choice!r}; valid choices: {', '.join(sorted(options))}"
+    return str(exc)
 
 
 def _plain(node):

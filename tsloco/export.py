@@ -1,6 +1,7 @@
 """``python -m tsloco.export checkpoint=<run dir or .pt> [out=<dir>]``: a trained policy for deployment.
 
-Issue 6, item 4. Writes, by default into ``<run>/export/it<iteration>/``:
+README, "Evaluation, rerun recordings and policy export". Writes, by default into
+``<run>/export/it<iteration>/``:
 
 * ``policy.pt`` — TorchScript of the actor (rsl-rl's ``as_jit``: observation
   normalization, MLP, tanh), ``actions = module(obs)`` with ``obs`` (B, 47) float32;
@@ -30,7 +31,8 @@ import warnings
 import torch
 from omegaconf import OmegaConf
 
-from tsloco.env.cassie_env import ACT_DIM, OBS_DIM, OBS_LAYOUT, TICKS
+from tsloco.env.cassie_env import ACT_DIM, OBS_DIM, OBS_LAYOUT, TICK_DT, TICKS
+from tsloco.runs import CheckpointError, Run, open_run
 
 OBS_DOC = {
     "cmd_vx": ("m/s", "commanded forward speed"),
@@ -69,33 +71,32 @@ def observation_layout() -> list[dict]:
     return out
 
 
-def sidecar(cfg, ckpt_path: str, ckpt: dict, run_dir: str, files: dict) -> dict:
-    """The ``policy.json`` content for the run configuration ``cfg`` and a checkpoint."""
+def sidecar(run: Run, files: dict) -> dict:
+    """The ``policy.json`` content for an opened checkpoint (:func:`tsloco.runs.open_run`)."""
     import numpy as np
 
+    from tsloco.config import env_config, reference_table
     from tsloco.eval.rollout import action_names
     from tsloco.training.run_files import git_sha
-    from tsloco.config import env_config, reference_table
 
-    ec = env_config(cfg)
+    cfg = run.config
+    env_cfg = env_config(cfg)
     action = str(cfg.action.name)
     _, lib = reference_table(cfg)
     plain = lambda node: OmegaConf.to_container(node, resolve=True)  # noqa: E731
-    manifest = os.path.join(run_dir, "manifest.json")
-    trained_hash = json.load(open(manifest)).get("reference_library_hash") if os.path.isfile(manifest) else None
     units = ["m"] * 6 + ["rad"] * 4 if action == "task" else ["rad"] * 10
     return {
         "format": "tsloco-policy/1",
         "paper": "Duan et al., Learning Task Space Actions for Bipedal Locomotion, ICRA 2021",
         "files": files,
-        "checkpoint": {"path": os.path.abspath(ckpt_path), "sha256": _sha256(ckpt_path),
-                       "iteration": int(ckpt.get("iter", 0)), "run_dir": os.path.abspath(run_dir)},
+        "checkpoint": {"path": os.path.abspath(run.checkpoint), "sha256": _sha256(run.checkpoint),
+                       "iteration": run.iteration, "run_dir": os.path.abspath(run.run_dir)},
         "input": {"name": "obs", "shape": [None, OBS_DIM], "dtype": "float32", "layout": observation_layout(),
                   "motor_order": list(MOTORS),
                   "normalization": "inside the network" if cfg.ppo.obs_normalization else "none"},
         "output": {"name": "actions", "shape": [None, ACT_DIM], "dtype": "float32", "range": [-1.0, 1.0],
                    "order": list(action_names(action)), "units": units,
-                   "scale": [float(v) for v in np.asarray(ec.action_scale)],
+                   "scale": [float(v) for v in np.asarray(env_cfg.action_scale)],
                    "residual": "residual = scale * action" + (
                        "; feet: x_target = x_ref(phase, v_cmd) + residual[0:6] (heading frame, relative to the "
                        "pelvis); hip yaw / foot pitch: theta_target = orient_neutral + residual[6:10]"
@@ -103,14 +104,14 @@ def sidecar(cfg, ckpt_path: str, ckpt: dict, run_dir: str, files: dict) -> dict:
                    "deterministic": "tanh of the actor's mean; training noise log_std below is not applied",
                    "log_std": float(cfg.action.log_std)},
         "action_space": action,
-        "control": {"policy_hz": 1.0 / (TICKS * 0.0005), "controller_hz": 2000.0, "ticks_per_action": TICKS,
+        "control": {"policy_hz": 1.0 / (TICKS * TICK_DT), "controller_hz": 1.0 / TICK_DT, "ticks_per_action": TICKS,
                     "hold": "the residual is held for the policy step's ticks; x_ref, F_ref, phi and the "
                             "phase are updated every tick",
                     "phase": "advanced every tick by dt / period(v_cmd) (reference library)"},
         "gains": plain(cfg.gains),
         "actuator": plain(cfg.sim.actuator) if "actuator" in cfg.sim else None,
-        "reference": {"config": plain(cfg.reference), "library_hash": getattr(lib, "hash", "unknown"),
-                      "trained_library_hash": trained_hash},
+        "reference": {"config": plain(cfg.reference), "library_hash": lib.hash,
+                      "trained_library_hash": run.trained_reference_hash},
         "env": {"episode_steps": int(cfg.env.episode_steps), "speed_range": list(cfg.env.speed_range),
                 "fall_height": float(cfg.env.fall_height)},
         "versions": {"torch": torch.__version__, **git_sha()},
@@ -119,20 +120,11 @@ def sidecar(cfg, ckpt_path: str, ckpt: dict, run_dir: str, files: dict) -> dict:
 
 def export(checkpoint: str, out_dir: str | None = None, onnx: bool = True) -> dict:
     """Export ``checkpoint``; returns the sidecar dict (also written as policy.json)."""
-    from tsloco.eval.rollout import load_actor
-    from tsloco.training.run_files import CheckpointError, load_checkpoint_dict, resolve_checkpoint
-    from tsloco.config import ppo_config
-
-    run_dir, ckpt_path = resolve_checkpoint(checkpoint)
-    ckpt = load_checkpoint_dict(ckpt_path)
-    saved = os.path.join(run_dir, ".hydra", "config.yaml")
-    if not os.path.isfile(saved):
-        raise CheckpointError(f"{run_dir} has no .hydra/config.yaml: not a tsloco training run")
-    cfg = OmegaConf.load(saved)
-    actor = load_actor(ppo_config(cfg, int(cfg.env.num_envs)), ckpt)
     from tsloco.policies import output_dir
 
-    out_dir = out_dir or os.path.join(output_dir(run_dir), "export", f"it{int(ckpt.get('iter', 0))}")
+    run = open_run(checkpoint)
+    actor = run.actor()
+    out_dir = out_dir or os.path.join(output_dir(run.run_dir), "export", f"it{run.iteration}")
     os.makedirs(out_dir, exist_ok=True)
     files = {"torchscript": "policy.pt", "onnx": "policy.onnx" if onnx else None, "sidecar": "policy.json"}
     with warnings.catch_warnings():  # torch 2.13 deprecates TorchScript; it still is the C++/libtorch format
@@ -152,7 +144,7 @@ def export(checkpoint: str, out_dir: str | None = None, onnx: bool = True) -> di
                                   dynamic_shapes={"x": {0: torch.export.Dim("batch")}})
         finally:
             quiet.setLevel(level)
-    doc = sidecar(cfg, ckpt_path, ckpt, run_dir, files)
+    doc = sidecar(run, files)
     with open(os.path.join(out_dir, files["sidecar"]), "w") as f:
         json.dump(doc, f, indent=2)
     doc["out_dir"] = out_dir
@@ -160,8 +152,6 @@ def export(checkpoint: str, out_dir: str | None = None, onnx: bool = True) -> di
 
 
 def main(argv: list[str] | None = None) -> None:
-    from tsloco.training.run_files import CheckpointError
-
     args = {}
     for a in sys.argv[1:] if argv is None else argv:
         if "=" not in a or a.split("=", 1)[0] not in ("checkpoint", "out", "onnx"):

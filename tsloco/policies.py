@@ -64,12 +64,12 @@ def output_dir(run_dir: str) -> str:
 
 def ship(run_dir: str, name: str, root: str | None = None) -> str:
     """Copy a run's latest checkpoint, resolved config, manifest and metrics into the policy library."""
-    from tsloco.training.run_files import load_checkpoint_dict
+    from tsloco.runs import load_checkpoint
 
     missing = [f for f in FILES if not os.path.isfile(os.path.join(run_dir, f))]
     if missing:
         raise PolicyNotFound(f"{run_dir} is not a complete training run (missing {', '.join(missing)})")
-    ckpt = load_checkpoint_dict(os.path.join(run_dir, FILES[0]))
+    ckpt = load_checkpoint(os.path.join(run_dir, FILES[0]))
     dest = os.path.join(root or policy_root(), name)
     tmp = dest + ".tmp"
     shutil.rmtree(tmp, ignore_errors=True)

@@ -20,8 +20,6 @@ import sys
 import hydra
 from omegaconf import DictConfig
 
-from tsloco.config import CONF_DIR
-
 _RANGE = re.compile(r"^([\w.]+)=(-?\d+)\.\.(-?\d+)$")
 
 
@@ -43,10 +41,10 @@ def rewrite_argv(argv: list[str]) -> list[str]:
         out.insert(0, "-m")
     resume = [a.split("=", 1)[1] for a in out if a.startswith("resume=")]
     if resume and resume[0] not in ("null", "None", "") and not any(a.startswith("hydra.run.dir=") for a in out):
-        from tsloco.training.run_files import CheckpointError, resolve_checkpoint
+        from tsloco.runs import CheckpointError, resolve
 
         try:
-            run_dir, _ = resolve_checkpoint(resume[0])
+            run_dir, _ = resolve(resume[0])
         except CheckpointError as exc:
             raise SystemExit(f"error: resume: {exc}") from None
         out += [f"hydra.run.dir={run_dir}", "hydra.output_subdir=.hydra_resume"]
@@ -62,36 +60,26 @@ def _sweep_values(value: str) -> list[str]:
 
 def validate_overrides(argv: list[str]) -> None:
     """Compose every swept value's configuration and validate it (no directories made)."""
-    from hydra import compose, initialize_config_dir
-    from hydra.errors import HydraException, MissingConfigException
+    from hydra.errors import HydraException
     from omegaconf.errors import OmegaConfBaseException
 
-    from tsloco.config import ConfigError, validate
+    from tsloco.config import ConfigError, compose, compose_error, validate
 
     overrides = [a for a in argv if not a.startswith("-") and not a.startswith("hydra")]
     sweeps = {i: _sweep_values(a.split("=", 1)[1]) for i, a in enumerate(overrides) if "=" in a}
     base = [a.split("=", 1)[0] + "=" + sweeps[i][0] if i in sweeps else a for i, a in enumerate(overrides)]
     variants = [base] + [base[:i] + [overrides[i].split("=", 1)[0] + "=" + v] + base[i + 1:]
                          for i, vals in sweeps.items() for v in vals[1:]]
-    with initialize_config_dir(config_dir=CONF_DIR, version_base=None):
-        for ov in variants:
-            try:
-                cfg = compose("train", overrides=ov)
-                if cfg.resume:
-                    continue  # the resumed run's own configuration is used
-                validate(cfg)
-            except MissingConfigException as exc:
-                opts = getattr(exc, "options", None)
-                name = getattr(exc, "missing_cfg_file", "") or ""
-                if opts and "/" in name:
-                    group, choice = name.rsplit("/", 1)
-                    raise SystemExit(f"error: unknown {group} {choice!r}; valid choices: "
-                                     f"{', '.join(sorted(opts))}") from None
-                raise SystemExit(f"error: {exc}") from None
-            except (HydraException, OmegaConfBaseException) as exc:
-                raise SystemExit(f"error: {exc}") from None
-            except ConfigError as exc:
-                raise SystemExit(f"error: invalid configuration: {exc}") from None
+    for ov in variants:
+        try:
+            cfg = compose("train", overrides=ov)
+            if cfg.resume:
+                continue  # the resumed run's own configuration is used
+            validate(cfg)
+        except (HydraException, OmegaConfBaseException) as exc:
+            raise SystemExit(f"error: {compose_error(exc)}") from None
+        except ConfigError as exc:
+            raise SystemExit(f"error: invalid configuration: {exc}") from None
 
 
 @hydra.main(config_path="../conf", config_name="train", version_base=None)

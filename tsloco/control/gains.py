@@ -1,8 +1,9 @@
 """Controller gains as validated configuration (``conf/gains/paper.yaml``).
 
 Paper, "Task-space controller (2 kHz)" and "Joint-space baseline": the defaults
-here are the paper's. Axes of the task-space gains: forward, lateral, vertical of
-the heading frame. Orientation gains: {hip yaw, foot pitch}.
+are the paper's, read from ``conf/gains/paper.yaml`` (:mod:`tsloco.defaults`). Axes
+of the task-space gains: forward, lateral, vertical of the heading frame.
+Orientation gains: {hip yaw, foot pitch}.
 """
 
 from __future__ import annotations
@@ -11,9 +12,18 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
+from tsloco.defaults import conf_values
+
+PAPER = "gains/paper.yaml"
+
 
 class GainError(ValueError):
     """A gain is negative, non-finite or of the wrong length."""
+
+
+def _paper(name: str):
+    """A field whose default is ``conf/gains/paper.yaml``'s value of ``name``."""
+    return field(default_factory=lambda: conf_values(PAPER)[name])
 
 
 def _vec(name: str, value, n: int) -> np.ndarray:
@@ -40,15 +50,15 @@ class Gains:
     hip pitch, knee, foot} (Xie et al. 2019).
     """
 
-    kp_swing: np.ndarray = field(default_factory=lambda: [300.0, 150.0, 400.0])
-    kd_swing: np.ndarray = field(default_factory=lambda: [10.0, 3.0, 10.0])
-    kp_stance: np.ndarray = field(default_factory=lambda: [300.0, 150.0, 400.0])
-    kd_stance: np.ndarray = field(default_factory=lambda: [10.0, 3.0, 10.0])
-    kp_orient: np.ndarray = field(default_factory=lambda: [100.0, 50.0])
-    kd_orient: np.ndarray = field(default_factory=lambda: [10.0, 5.0])
-    orient_neutral: np.ndarray = field(default_factory=lambda: [0.0, -1.5968])
-    kp_joint: np.ndarray = field(default_factory=lambda: [100.0, 100.0, 88.0, 96.0, 50.0])
-    kd_joint: np.ndarray = field(default_factory=lambda: [10.0, 10.0, 8.0, 9.6, 5.0])
+    kp_swing: np.ndarray = _paper("kp_swing")
+    kd_swing: np.ndarray = _paper("kd_swing")
+    kp_stance: np.ndarray = _paper("kp_stance")
+    kd_stance: np.ndarray = _paper("kd_stance")
+    kp_orient: np.ndarray = _paper("kp_orient")
+    kd_orient: np.ndarray = _paper("kd_orient")
+    orient_neutral: np.ndarray = _paper("orient_neutral")
+    kp_joint: np.ndarray = _paper("kp_joint")
+    kd_joint: np.ndarray = _paper("kd_joint")
 
     _SIZES = {"kp_swing": 3, "kd_swing": 3, "kp_stance": 3, "kd_stance": 3, "kp_orient": 2,
               "kd_orient": 2, "orient_neutral": 2, "kp_joint": 5, "kd_joint": 5}

@@ -28,6 +28,7 @@ from tensordict import TensorDict
 
 from tsloco.sim.actuator import ActuatorConfig
 from tsloco.control.gains import Gains
+from tsloco.defaults import conf_values
 from tsloco.sim import tick_sums as F
 from tsloco.env.init_state import InitialStates
 from tsloco.env.rewards import TERMS, RewardConfig, reward_terms, total_reward
@@ -37,19 +38,37 @@ from tsloco.references.table import RefTable
 from tsloco.robot.state import check_frame, pelvis_tilt_deg
 
 OBS_DIM, ACT_DIM, TICKS = 47, 10, 50
+TICK_DT = 0.0005  # s: the MJCF's timestep (2 kHz); a policy step is TICKS ticks (40 Hz)
 OBS_LAYOUT = (("cmd_vx", 1), ("base_linvel", 3), ("base_angvel", 3), ("base_quat", 4), ("motor_pos", 10),
               ("motor_vel", 10), ("passive_pos", 4), ("passive_vel", 4), ("feet_pos", 6), ("phase_sin_cos", 2))
 
 
+def sanitize_actions(actions, n: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """What a policy step applies: ``(actions (N, 10), non-finite rows (N,) bool)``, the
+    non-finite rows set to 0 and everything clipped to [−1, 1]. ``n``: the expected N."""
+    a = np.array(actions, dtype=float).reshape(-1 if n is None else n, ACT_DIM)
+    bad = ~np.all(np.isfinite(a), axis=1)
+    a[bad] = 0.0
+    return np.clip(a, -1.0, 1.0), bad
+
+
+def _train_env(name: str):
+    """A field whose default is the ``env`` node of ``conf/train.yaml`` (:mod:`tsloco.defaults`)."""
+    return field(default_factory=lambda: conf_values("train.yaml", "env")[name])
+
+
 @dataclass
 class EnvConfig:
-    num_envs: int = 32
-    workers: int | None = None  # threads stepping the simulations; None = all cores
-    episode_steps: int = 150
-    speed_range: tuple = (0.0, 2.0)
-    fall_height: float = 0.6
-    init_base_vel_std: tuple = (0.1, 0.05, 0.05, 0.1, 0.1, 0.1)
-    max_tilt_deg: float | None = None  # also terminate when the pelvis tilts more (deviation; paper: height only)
+    """``env`` of ``conf/train.yaml`` (the defaults are its values) plus the action's
+    ``scale`` and ``frame``."""
+
+    num_envs: int = _train_env("num_envs")
+    workers: int | None = _train_env("workers")  # threads stepping the simulations; None = all cores
+    episode_steps: int = _train_env("episode_steps")
+    speed_range: tuple = _train_env("speed_range")
+    fall_height: float = _train_env("fall_height")
+    init_base_vel_std: tuple = _train_env("init_base_vel_std")
+    max_tilt_deg: float | None = _train_env("max_tilt_deg")  # also end on pelvis tilt (deviation; paper: height)
     action_scale: list = field(default_factory=lambda: [1.0] * ACT_DIM)
     task_frame: str = "heading"  # frame of the task-space controller and its residuals (action.frame)
 
@@ -136,16 +155,13 @@ class CassieVecEnv(VecEnv):
     # --- step --------------------------------------------------------------------------
     def step_numpy(self, actions: np.ndarray):
         """One policy step on numpy arrays: (obs, reward, terminated, time_out, info)."""
-        a = np.array(actions, dtype=float).reshape(self.num_envs, ACT_DIM)
-        bad = ~np.all(np.isfinite(a), axis=1)
-        a[bad] = 0.0
-        a = np.clip(a, -1.0, 1.0)
-        rc = self.reward_cfg
-        self.loop.run(self.cfg.action_scale * a, TICKS, swing_height=rc.swing_height,
-                      swing_vel_weight=rc.swing_velocity_weight)
+        a, bad = sanitize_actions(actions, self.num_envs)
+        reward_cfg = self.reward_cfg
+        self.loop.run(self.cfg.action_scale * a, TICKS, swing_height=reward_cfg.swing_height,
+                      swing_vel_weight=reward_cfg.swing_velocity_weight)
         feat = self.loop.features.copy()
-        terms = reward_terms(feat, TICKS, a, self.prev_action, rc)
-        reward = total_reward(terms, rc)
+        terms = reward_terms(feat, TICKS, a, self.prev_action, reward_cfg)
+        reward = total_reward(terms, reward_cfg)
         self.prev_action = a
         self.episode_length_buf += 1
         z = np.array([d.qpos[2] for d in self.loop.datas])
@@ -185,4 +201,4 @@ class CassieVecEnv(VecEnv):
                 torch.as_tensor(reward, dtype=torch.float32), dones, extras)
 
 
-__all__ = ["CassieVecEnv", "EnvConfig", "OBS_DIM", "OBS_LAYOUT", "TERMS"]
+__all__ = ["CassieVecEnv", "EnvConfig", "OBS_DIM", "OBS_LAYOUT", "TERMS", "TICKS", "TICK_DT", "sanitize_actions"]

@@ -18,11 +18,16 @@ from tsloco.env.cassie_env import ACT_DIM, OBS_DIM, CassieVecEnv, EnvConfig
 class CassieGymEnv(gym.Env):
     metadata = {"render_modes": []}
 
-    def __init__(self, action: str = "task", reference: str = "default", speed_range=(0.0, 2.0),
-                 episode_steps: int = 150, **env_kwargs):
+    def __init__(self, action: str = "task", reference: str = "default", speed_range=None,
+                 episode_steps: int | None = None, **env_kwargs):
+        """``speed_range``, ``episode_steps`` and further :class:`EnvConfig` fields; None: the
+        training configuration's (``env`` of ``conf/train.yaml``)."""
         self._spec = dict(action=action, reference=reference)
-        self._cfg = EnvConfig(num_envs=1, workers=1, episode_steps=episode_steps, speed_range=tuple(speed_range),
-                              **env_kwargs)
+        if speed_range is not None:
+            env_kwargs["speed_range"] = tuple(speed_range)
+        if episode_steps is not None:
+            env_kwargs["episode_steps"] = episode_steps
+        self._cfg = EnvConfig(num_envs=1, workers=1, **env_kwargs)
         self.observation_space = gym.spaces.Box(-np.inf, np.inf, (OBS_DIM,), np.float64)
         self.action_space = gym.spaces.Box(-1.0, 1.0, (ACT_DIM,), np.float32)
         self._env: CassieVecEnv | None = None

@@ -24,25 +24,31 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from tsloco.defaults import conf_values
 from tsloco.sim import tick_sums as F
 
 TERMS = ("lfoot", "rfoot", "base_xvel", "base_zvel", "base_zpos", "base_orientation", "base_straight",
          "foot_orientation", "base_linear_accel", "base_angular_vel", "action_smooth")
-PAPER_WEIGHTS = dict(lfoot=0.1, rfoot=0.1, base_xvel=0.15, base_zvel=0.1, base_zpos=0.1,
-                     base_orientation=0.1, base_straight=0.15, foot_orientation=0.05,
-                     base_linear_accel=0.025, base_angular_vel=0.025, action_smooth=0.1)
-PAPER_SCALES = dict(foot_swing=40.0, base_xvel=3.0, base_zvel=3.0, base_zpos=3.0, base_orientation=50.0,
-                    base_straight_pos=5.0, base_straight_vel=3.0, foot_orientation=30.0, action_smooth=3.0)
+# the table's scale factors (values: conf/reward/paper.yaml's ``scales``)
+SCALES = ("foot_swing", "base_xvel", "base_zvel", "base_zpos", "base_orientation", "base_straight_pos",
+          "base_straight_vel", "foot_orientation", "action_smooth")
+PAPER = "reward/paper.yaml"
+
+
+def _paper(name: str):
+    """A field whose default is ``conf/reward/paper.yaml``'s value of ``name``."""
+    return field(default_factory=lambda: conf_values(PAPER)[name])
 
 
 @dataclass
 class RewardConfig:
-    """``conf/reward/paper.yaml``: term weights, the table's scales, swing height."""
+    """``conf/reward/paper.yaml``: term weights, the table's scales, swing height (the
+    defaults are that file's values, :mod:`tsloco.defaults`)."""
 
-    weights: dict = field(default_factory=lambda: dict(PAPER_WEIGHTS))
-    scales: dict = field(default_factory=lambda: dict(PAPER_SCALES))
-    swing_height: float = 0.15
-    swing_velocity_weight: bool = False
+    weights: dict = _paper("weights")
+    scales: dict = _paper("scales")
+    swing_height: float = _paper("swing_height")
+    swing_velocity_weight: bool = _paper("swing_velocity_weight")
 
     def __post_init__(self):
         self.weights, self.scales = dict(self.weights), dict(self.scales)
@@ -52,9 +58,9 @@ class RewardConfig:
         missing = set(TERMS) - set(self.weights)
         if missing:
             raise ValueError(f"reward.weights is missing {sorted(missing)}")
-        bad = set(self.scales) ^ set(PAPER_SCALES)
+        bad = set(self.scales) ^ set(SCALES)
         if bad:
-            raise ValueError(f"reward.scales must have exactly {', '.join(PAPER_SCALES)}")
+            raise ValueError(f"reward.scales must have exactly {', '.join(SCALES)}")
         if any(not np.isfinite(v) for v in list(self.weights.values()) + list(self.scales.values())):
             raise ValueError("reward weights and scales must be finite")
 

@@ -25,8 +25,7 @@ Modules: :mod:`~tsloco.eval.api` (options, configuration, :func:`run_eval`),
 :mod:`~tsloco.eval.__main__` (the Hydra command line).
 """
 
-from tsloco.eval.api import EvalError, compose_eval, evaluate, run_eval
-from tsloco.eval.rollout import COLUMNS, Episode, episode_table, load_actor, rollout
+from tsloco.eval.api import EvalError, evaluate, run_eval
+from tsloco.eval.rollout import COLUMNS, Episode, episode_table, rollout
 
-__all__ = ["COLUMNS", "EvalError", "Episode", "compose_eval", "episode_table", "evaluate", "load_actor",
-           "rollout", "run_eval"]
+__all__ = ["COLUMNS", "EvalError", "Episode", "episode_table", "evaluate", "rollout", "run_eval"]

@@ -13,7 +13,8 @@ import sys
 import hydra
 from omegaconf import DictConfig
 
-from tsloco.eval.api import EvalError, check, compose_eval, default_out_dir, evaluate
+from tsloco.config import compose, compose_error
+from tsloco.eval.api import EvalError, check, default_out_dir, evaluate
 
 
 def _cli_error(msg: str) -> None:
@@ -23,29 +24,25 @@ def _cli_error(msg: str) -> None:
 def rewrite_argv(argv: list[str]) -> list[str]:
     """Compose and check the options first (clear errors, no directories); then choose
     the eval directory unless ``hydra.run.dir`` is given."""
-    from hydra.errors import HydraException, MissingConfigException
+    from hydra.errors import HydraException
     from omegaconf.errors import OmegaConfBaseException
 
-    from tsloco.training.run_files import CheckpointError
+    from tsloco.runs import CheckpointError
 
     if any(a in ("-m", "--multirun") for a in argv):
         _cli_error("tsloco.eval runs one evaluation; give several speeds=[...] instead of a multirun")
     overrides = [a for a in argv if not a.startswith("-") and not a.startswith("hydra")]
     try:
-        cfg = compose_eval(overrides)
-        check(cfg)
+        cfg = compose("eval", overrides)
+        run = check(cfg)
         out = list(argv)
         if not any(a.startswith("hydra.run.dir=") for a in argv):
-            path = default_out_dir(cfg)
+            path = default_out_dir(cfg, run)
             out.append(f"hydra.run.dir={path}" if re.fullmatch(r"[\w/.\-]+", path) else f"hydra.run.dir='{path}'")
         return out
-    except MissingConfigException as exc:
-        opts, name = getattr(exc, "options", None), getattr(exc, "missing_cfg_file", "") or ""
-        if opts and "/" in name:
-            group, choice = name.rsplit("/", 1)
-            _cli_error(f"unknown {group} {choice!r}; valid choices: {', '.join(sorted(opts))}")
-        _cli_error(str(exc))
-    except (HydraException, OmegaConfBaseException, CheckpointError, EvalError) as exc:
+    except (HydraException, OmegaConfBaseException) as exc:
+        _cli_error(compose_error(exc))
+    except (CheckpointError, EvalError) as exc:
         _cli_error(str(exc))
 
 
@@ -53,7 +50,7 @@ def rewrite_argv(argv: list[str]) -> list[str]:
 def _eval(cfg: DictConfig) -> None:
     from hydra.core.hydra_config import HydraConfig
 
-    from tsloco.training.run_files import CheckpointError
+    from tsloco.runs import CheckpointError
 
     out_dir = HydraConfig.get().runtime.output_dir
     try:

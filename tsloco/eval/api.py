@@ -19,19 +19,19 @@ import numpy as np
 import pandas as pd
 from omegaconf import DictConfig, OmegaConf
 
-from tsloco.env.cassie_env import TICKS
-from tsloco.config import CONF_DIR
+from tsloco.config import compose
+from tsloco.env.cassie_env import TICK_DT, TICKS
+from tsloco.runs import Run, open_run
 
 POLICIES, RATES = ("checkpoint", "zero"), ("policy", "control")
-TICK_DT = 0.0005  # the MJCF's timestep (2 kHz); a policy step is TICKS ticks (40 Hz)
 
 
 class EvalError(ValueError):
     """An invalid evaluation option (the message names it)."""
 
 
-def check(cfg) -> None:
-    """Raise :class:`EvalError` for invalid evaluation options (before any directory)."""
+def check_options(cfg) -> None:
+    """Raise :class:`EvalError` for invalid evaluation options (no files read)."""
     if cfg.policy not in POLICIES:
         raise EvalError(f"policy must be one of {', '.join(POLICIES)}, got {cfg.policy!r}")
     if cfg.rate not in RATES:
@@ -50,42 +50,27 @@ def check(cfg) -> None:
         raise EvalError(f"episodes must be >= 1, got {cfg.episodes}")
     if cfg.phase is not None and not 0.0 <= float(cfg.phase) < 1.0:
         raise EvalError(f"phase must be in [0, 1) or null (random), got {cfg.phase}")
-    if cfg.checkpoint:
-        from tsloco.training.run_files import load_checkpoint_dict, resolve_checkpoint
-
-        load_checkpoint_dict(resolve_checkpoint(cfg.checkpoint)[1])
 
 
-def default_out_dir(cfg) -> str:
+def check(cfg) -> Run | None:
+    """Raise :class:`EvalError` for invalid evaluation options (before any directory), and
+    open the checkpoint: its :class:`~tsloco.runs.Run`, or None without one."""
+    check_options(cfg)
+    return open_run(cfg.checkpoint) if cfg.checkpoint else None
+
+
+def default_out_dir(cfg, run: Run | None = None) -> str:
     """``<train run>/eval/<tag>`` for a checkpoint (``outputs/pretrained/<name>/eval/<tag>`` for a
-    shipped policy), ``outputs/eval/<time>_<policy>_<sim>`` otherwise."""
+    shipped policy), ``outputs/eval/<time>_<policy>_<sim>`` otherwise. ``run``: the opened
+    checkpoint (from :func:`check`), else it is opened here."""
     stamp = time.strftime("%Y-%m-%d_%H-%M-%S")
     if not cfg.checkpoint:
         return os.path.abspath(os.path.join("outputs", "eval", f"{stamp}_{cfg.policy}_{cfg.sim.name}"))
-    from tsloco.training.run_files import load_checkpoint_dict, resolve_checkpoint
-
     from tsloco.policies import output_dir
 
-    run_dir, ckpt = resolve_checkpoint(cfg.checkpoint)
-    tag = cfg.tag or f"it{int(load_checkpoint_dict(ckpt).get('iter', 0))}_{cfg.policy}_{cfg.sim.name}_{stamp}"
-    return os.path.join(output_dir(run_dir), "eval", str(tag))
-
-
-def compose_eval(overrides=()) -> DictConfig:
-    """``conf/eval.yaml`` composed with Hydra overrides (outside a running Hydra app too)."""
-    from hydra import compose, initialize_config_dir
-    from hydra.core.global_hydra import GlobalHydra
-
-    gh = GlobalHydra.instance()
-    saved = gh.hydra if gh.is_initialized() else None
-    gh.clear()
-    try:
-        with initialize_config_dir(config_dir=CONF_DIR, version_base=None):
-            return compose("eval", overrides=list(overrides))
-    finally:
-        if saved is not None:
-            gh.clear()
-            gh.initialize(saved)
+    run = run or open_run(cfg.checkpoint)
+    tag = cfg.tag or f"it{run.iteration}_{cfg.policy}_{cfg.sim.name}_{stamp}"
+    return os.path.join(output_dir(run.run_dir), "eval", str(tag))
 
 
 def _override(value) -> str:
@@ -113,32 +98,27 @@ def run_eval(checkpoint=None, policy: str = "checkpoint", speeds=(0.5,), seconds
           f"policy={policy}", f"speeds={_override(list(speeds))}", f"seconds={float(seconds)}",
           f"episodes={int(episodes)}", f"sim={sim}", f"seed={int(seed)}", f"rate={rate}",
           f"log.rerun={str(bool(rerun)).lower()}", *overrides]
-    cfg = compose_eval(ov)
-    check(cfg)
-    return evaluate(cfg, out_dir or default_out_dir(cfg))
+    cfg = compose("eval", ov)
+    run = check(cfg)
+    return evaluate(cfg, out_dir or default_out_dir(cfg, run), run)
 
 
 
 
 # --- the rollout -----------------------------------------------------------------------------
-def run_config(cfg):
+def run_config(cfg, run: Run | None = None):
     """(configuration to build the environment from, info dict) for evaluation ``cfg``.
 
-    Loads and checks the checkpoint (clear :class:`CheckpointError` otherwise).
+    With a checkpoint (``run``, else opened here: clear :class:`CheckpointError`
+    otherwise), a copy of the training run's configuration.
     """
-    from tsloco.training.run_files import CheckpointError, load_checkpoint_dict, resolve_checkpoint
     from tsloco.config import ConfigError, validate
 
-    info = {"checkpoint": None, "run_dir": None, "iteration": None, "checkpoint_dict": None}
+    info = {"checkpoint": None, "run_dir": None, "iteration": None, "run": None}
     if cfg.checkpoint:
-        run_dir, ckpt = resolve_checkpoint(cfg.checkpoint)
-        info.update(checkpoint=ckpt, run_dir=run_dir, checkpoint_dict=load_checkpoint_dict(ckpt))
-        info["iteration"] = int(info["checkpoint_dict"].get("iter", 0))
-        saved = os.path.join(run_dir, ".hydra", "config.yaml")
-        if not os.path.isfile(saved):
-            raise CheckpointError(f"{run_dir} has no .hydra/config.yaml: not a tsloco training run (its "
-                                  "configuration is needed to rebuild the action space, gains and references)")
-        base = OmegaConf.load(saved)
+        run = run or open_run(cfg.checkpoint)
+        info.update(checkpoint=run.checkpoint, run_dir=run.run_dir, iteration=run.iteration, run=run)
+        base = run.config_copy()
     else:
         base = OmegaConf.create(OmegaConf.to_container(cfg, resolve=True))
     speeds = [float(v) for v in cfg.speeds]
@@ -165,15 +145,20 @@ def _summary(ep, df) -> dict:
             "distance_x": float(rows["base_x"].iloc[-1] - rows["base_x"].iloc[0])}
 
 
-def evaluate(cfg: DictConfig, out_dir: str):
-    """Run the evaluation ``cfg`` (``conf/eval.yaml``) and write ``out_dir``; ``(DataFrame, out_dir)``."""
-    from tsloco.eval.rollout import Kinematics, action_names, episode_table, load_actor, policy_fn, rollout
+def evaluate(cfg: DictConfig, out_dir: str, run: Run | None = None):
+    """Run the evaluation ``cfg`` (``conf/eval.yaml``) and write ``out_dir``; ``(DataFrame, out_dir)``.
+
+    ``run``: the checkpoint :func:`check` opened (else it is opened here)."""
+    from tsloco.config import make_env, reference_table
+    from tsloco.eval.rollout import Kinematics, action_names, episode_table, policy_fn, rollout
     from tsloco.eval.walking import walking_report
     from tsloco.training.run_files import git_sha
-    from tsloco.config import make_env, ppo_config, reference_table
 
-    check(cfg)
-    base, info = run_config(cfg)
+    if run is None:
+        run = check(cfg)
+    else:
+        check_options(cfg)
+    base, info = run_config(cfg, run)
     os.makedirs(out_dir, exist_ok=True)
     table, lib = reference_table(base)
     env = make_env(base, table=table)
@@ -191,7 +176,7 @@ def evaluate(cfg: DictConfig, out_dir: str):
     if cfg.policy == "zero":
         act = lambda obs: np.zeros((len(obs), env.num_actions))  # noqa: E731
     else:
-        act = policy_fn(load_actor(ppo_config(base, env.num_envs), info["checkpoint_dict"]), bool(cfg.stochastic))
+        act = policy_fn(run.actor(), bool(cfg.stochastic))
     episodes = rollout(env, act, info["steps"], progress=bool(cfg.log.progress))
     kin = Kinematics(env.loop.m)
     df = pd.concat([episode_table(ep, kin, cfg.rate) for ep in episodes], ignore_index=True)
@@ -209,16 +194,11 @@ def evaluate(cfg: DictConfig, out_dir: str):
                         floor=env.loop.variant.name != "hung")
         rec.flush()
         rec.disconnect()
-    manifest = os.path.join(info["run_dir"] or "", "manifest.json")
-    trained_hash = None
-    if info["run_dir"] and os.path.isfile(manifest):
-        import json
-
-        with open(manifest) as f:
-            trained_hash = json.load(f).get("reference_library_hash")
-    ref_hash = getattr(lib, "hash", "unknown")
-    if trained_hash and trained_hash != ref_hash:
-        warnings.warn(f"the reference library changed since training ({trained_hash} -> {ref_hash})", stacklevel=2)
+    ref_hash = lib.hash
+    trained_hash = run.trained_reference_hash if run else None
+    change = run.reference_change(ref_hash) if run else None
+    if change:
+        warnings.warn(change, stacklevel=2)
     opts = {k: OmegaConf.to_container(cfg[k], resolve=True) if isinstance(cfg[k], DictConfig) else cfg[k]
             for k in ("checkpoint", "policy", "speeds", "seconds", "episodes", "seed", "rate", "phase",
                       "init_noise", "stochastic", "tag", "workers")}

@@ -29,7 +29,7 @@ import torch
 from tensordict import TensorDict
 from tqdm import tqdm
 
-from tsloco.env.cassie_env import ACT_DIM, OBS_DIM
+from tsloco.env.cassie_env import ACT_DIM, sanitize_actions
 from tsloco.env.rewards import TERMS
 from tsloco.references.table import F_REF, PHI, X_REF
 from tsloco.robot.state import frame_to_heading
@@ -68,7 +68,7 @@ class Episode:
     ref: np.ndarray  # (S, T, 27) reference rows (tsloco.references.table channels), x_ref and F_ref in H
     grf: np.ndarray  # (S, T, 6) measured GRF of each tick, world, L xyz R xyz
     x_target: np.ndarray  # (S, T, 6) x_ref + residual in H (task space; zeros for joint)
-    actions: np.ndarray  # (S, 10) as applied (non-finite rows → 0, clipped to [−1, 1])
+    actions: np.ndarray  # (S, 10) as applied (tsloco.env.cassie_env.sanitize_actions)
     reward: np.ndarray  # (S,)
     terms: dict = field(default_factory=dict)  # r_<term> (S,) each
     terminated: np.ndarray = None  # (S,) bool
@@ -99,13 +99,6 @@ class LoopTap:
         del self.loop.run  # the class's method again
 
 
-def applied_actions(a: np.ndarray) -> np.ndarray:
-    """What the environment applies: non-finite rows → 0, then clipped to [−1, 1]."""
-    a = np.array(a, dtype=float).reshape(-1, ACT_DIM)
-    a[~np.all(np.isfinite(a), axis=1)] = 0.0
-    return np.clip(a, -1.0, 1.0)
-
-
 def rollout(env, act, n_steps: int, progress: bool = True, desc: str = "eval") -> list[Episode]:
     """Run every simulation of ``env`` (already reset) for up to ``n_steps`` policy steps.
 
@@ -123,7 +116,7 @@ def rollout(env, act, n_steps: int, progress: bool = True, desc: str = "eval") -
     with LoopTap(loop) as tap, torch.inference_mode():
         for i in tqdm(range(n_steps), desc=desc, unit="step", disable=not progress, leave=False):
             buf["phase0"].append(loop.phase.copy())
-            a = applied_actions(act(obs))
+            a, _ = sanitize_actions(act(obs))
             obs, reward, term, tout, info = env.step_numpy(a)
             for k in keys:
                 buf[k].append(tap.last[k].copy())
@@ -200,27 +193,6 @@ def episode_table(ep: Episode, kin: Kinematics, rate: str = "policy") -> pd.Data
         cols[f"r_{k}"] = per_step(ep.terms[k])
     cols["terminated"], cols["time_out"] = last(ep.terminated), last(ep.time_out)
     return pd.DataFrame(cols, columns=COLUMNS)
-
-
-def load_actor(train_cfg: dict, checkpoint: dict):
-    """The rsl-rl actor (``MLPModel`` + tanh head) of a checkpoint, in eval mode.
-
-    ``train_cfg``: :func:`tsloco.config.ppo_config` of the run's configuration.
-    A checkpoint whose network does not match that configuration raises
-    :class:`~tsloco.training.run_files.CheckpointError`.
-    """
-    from rsl_rl.utils import resolve_class
-
-    from tsloco.training.run_files import CheckpointError
-
-    cls, kwargs = resolve_class(train_cfg["actor"])
-    obs = TensorDict({"policy": torch.zeros(1, OBS_DIM)}, batch_size=[1])
-    actor = cls(obs, {"actor": ["policy"]}, "actor", ACT_DIM, **kwargs)
-    try:
-        actor.load_state_dict(checkpoint["actor_state_dict"], strict=True)
-    except RuntimeError as exc:
-        raise CheckpointError(f"the checkpoint's actor does not match the run's configuration: {exc}") from None
-    return actor.eval()
 
 
 def policy_fn(actor, stochastic: bool = False):

@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import contextlib
 import copy
-import csv
 import io
 import os
 import signal
@@ -34,61 +33,7 @@ from rsl_rl.runners import OnPolicyRunner
 from tqdm import tqdm
 
 from tsloco.env.rewards import TERMS
-
-
-def atomic_torch_save(obj, path: str) -> None:
-    tmp = f"{path}.tmp{os.getpid()}"
-    torch.save(obj, tmp)
-    os.replace(tmp, path)
-
-
-class MetricsCSV:
-    """metrics.csv with a fixed column set; appends (resume) keep the header."""
-
-    def __init__(self, path: str):
-        self.path = path
-        self.fields = None
-        if os.path.exists(path) and os.path.getsize(path) > 0:
-            with open(path, newline="") as f:
-                self.fields = next(csv.reader(f))
-
-    def write(self, row: dict) -> None:
-        new = self.fields is None
-        if new:
-            self.fields = list(row)
-        with open(self.path, "a", newline="") as f:
-            w = csv.DictWriter(f, fieldnames=self.fields, extrasaction="ignore")
-            if new:
-                w.writeheader()
-            w.writerow(row)
-            f.flush()
-            os.fsync(f.fileno())
-
-    def truncate(self, iteration: int) -> tuple[int, int]:
-        """Keep the rows up to ``iteration`` (a checkpoint's); drop later, repeated and
-        malformed ones (a kill mid-write). Atomic; returns (rows before, rows kept)."""
-        if self.fields is None:
-            return 0, 0
-        with open(self.path, newline="") as f:
-            rows = list(csv.reader(f))[1:]
-        kept, seen = [], set()
-        for r in rows:
-            try:
-                it = int(r[self.fields.index("iteration")])
-            except (ValueError, IndexError):
-                continue
-            if len(r) == len(self.fields) and it <= iteration and it not in seen:
-                kept.append(r)
-                seen.add(it)
-        tmp = f"{self.path}.tmp{os.getpid()}"
-        with open(tmp, "w", newline="") as f:
-            w = csv.writer(f)
-            w.writerow(self.fields)
-            w.writerows(kept)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, self.path)
-        return len(rows), len(kept)
+from tsloco.training.run_files import MetricsCSV, atomic_torch_save
 
 
 class TrainingInterrupted(Exception):
@@ -97,8 +42,6 @@ class TrainingInterrupted(Exception):
     def __init__(self, signum: int, checkpoint: str | None = None):
         self.signum, self.checkpoint = signum, checkpoint
         super().__init__(f"{signal.Signals(signum).name}")
-
-
 
 
 class TslocoRunner(OnPolicyRunner):
@@ -140,9 +83,21 @@ class TslocoRunner(OnPolicyRunner):
 
     def load(self, path: str, load_cfg=None, strict: bool = True, map_location=None) -> dict:
         infos = super().load(path, load_cfg, strict, map_location) or {}
+        self._load_counters(infos)
+        return infos
+
+    def load_state(self, state: dict) -> dict:
+        """Continue from checkpoint contents already read (:func:`tsloco.runs.open_resume`):
+        what :meth:`load` does, without reading the file a second time."""
+        if self.alg.load(state, None, True):
+            self.current_learning_iteration = state["iter"]
+        infos = state.get("infos") or {}
+        self._load_counters(infos)
+        return infos
+
+    def _load_counters(self, infos: dict) -> None:
         self.samples = int(infos.get("samples", 0))
         self.wall_time = float(infos.get("wall_time_s", 0.0))
-        return infos
 
     # --- learning ---------------------------------------------------------------------
     def _init_writer(self) -> None:

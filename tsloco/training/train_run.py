@@ -9,11 +9,12 @@ import sys
 import numpy as np
 import torch
 from hydra.core.hydra_config import HydraConfig
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig
 
-from tsloco.training.run_files import resume_checkpoint, write_manifest
-from tsloco.training.runner import MetricsCSV, TrainingInterrupted, TslocoRunner
 from tsloco.config import make_env, ppo_config, reference_table, validate
+from tsloco.runs import open_resume
+from tsloco.training.run_files import MetricsCSV, write_manifest
+from tsloco.training.runner import TrainingInterrupted, TslocoRunner
 from tsloco.viz.training import from_config as rerun_recorder  # train.rrd
 
 
@@ -25,11 +26,11 @@ def seed_everything(seed: int) -> None:
 
 def train(cfg: DictConfig) -> str:
     run_dir = HydraConfig.get().runtime.output_dir
-    ckpt, resume_it = None, None
+    resumed, resume_it = None, None
     if cfg.resume:
-        run_dir, ckpt, state = resume_checkpoint(cfg.resume, warn=lambda m: print(m, file=sys.stderr))
-        resume_it = int(state.get("iter", 0))
-        saved = OmegaConf.load(os.path.join(run_dir, ".hydra", "config.yaml"))
+        resumed = open_resume(cfg.resume, warn=lambda m: print(m, file=sys.stderr))
+        run_dir, resume_it = resumed.run_dir, resumed.iteration
+        saved = resumed.config
         saved.train.iterations = cfg.train.iterations
         if "save_every_min" in cfg.train:
             saved.train.save_every_min = cfg.train.save_every_min
@@ -48,10 +49,10 @@ def train(cfg: DictConfig) -> str:
     recorder = rerun_recorder(run_dir, cfg, resume_iteration=resume_it)
     if recorder is not None:
         runner.callbacks.append(recorder)
-    if ckpt:
-        runner.load(ckpt)
-        print(f"resumed {ckpt} at iteration {runner.current_learning_iteration}")
-    write_manifest(run_dir, getattr(lib, "hash", "unknown"), {"action": cfg.action.name, "seed": int(cfg.seed)})
+    if resumed is not None:
+        runner.load_state(resumed.state)
+        print(f"resumed {resumed.checkpoint} at iteration {runner.current_learning_iteration}")
+    write_manifest(run_dir, lib.hash, {"action": cfg.action.name, "seed": int(cfg.seed)})
     print(f"run directory: {run_dir}")
     try:
         runner.learn(int(cfg.train.iterations))

@@ -19,8 +19,9 @@ and its action space and seed from ``.hydra/config.yaml``, and writes one ``.rrd
 
 The blueprint opens on the headline curves (mean episode reward, episode length, fall
 rate, speed error) against ``samples``; further tabs hold the reward terms, the
-remaining columns and the rollouts. Run directories come from run dirs and sweep dirs
-(searched two levels deep); bad input stops with one line (``error: …``, status 2).
+remaining columns and the rollouts. Run directories come from run dirs,
+``pretrained:<name>`` and sweep dirs (searched two levels deep, :func:`tsloco.runs.find_runs`);
+bad input stops with one line (``error: …``, status 2).
 """
 
 from __future__ import annotations
@@ -61,62 +62,32 @@ class Run:
     rollouts: list = field(default_factory=list)  # [(tag, rollout.rrd path)]
 
 
-# --- run directories ----------------------------------------------------------------------
-def _is_run_like(path: str) -> bool:
-    return os.path.isfile(os.path.join(path, ".hydra", "config.yaml"))
-
-
+# --- run directories (tsloco.runs) -------------------------------------------------------
 def find_runs(paths: list[str]) -> tuple[list[str], list[str]]:
     """(run directories holding metrics.csv, warnings for sweep members without one)."""
-    runs, notes = [], []
-    for p in paths:
-        p = os.path.abspath(os.path.expanduser(p))
-        if not os.path.isdir(p):
-            raise BrowseError(f"{p} is not a directory")
-        if os.path.isfile(os.path.join(p, "metrics.csv")):
-            runs.append(p)
-            continue
-        if _is_run_like(p):
-            raise BrowseError(f"{p}: no metrics.csv (the run has not finished an iteration)")
-        found = []
-        for root, dirs, _ in os.walk(p):
-            dirs[:] = sorted(d for d in dirs if not d.startswith("."))
-            if os.path.isfile(os.path.join(root, "metrics.csv")):
-                found.append(root)
-                dirs[:] = []
-            elif _is_run_like(root):
-                notes.append(f"warning: skipping {root}: no metrics.csv (the run has not finished an iteration)")
-                dirs[:] = []
-            elif root[len(p):].count(os.sep) >= 2:
-                dirs[:] = []
-        if not found:
-            raise BrowseError(f"{p} holds no training run (no metrics.csv in it or its subdirectories)")
-        runs += found
-    return sorted(dict.fromkeys(runs)), notes
+    from tsloco.runs import RunError, find_runs as _find_runs
+
+    try:
+        runs, skipped = _find_runs(paths)
+    except RunError as exc:
+        raise BrowseError(str(exc)) from None
+    return runs, [f"warning: skipping {p}: no metrics.csv (the run has not finished an iteration)" for p in skipped]
 
 
 def load_run(path: str) -> Run:
     """A run's metrics, action space and seed (``.hydra/config.yaml``) and eval rollouts."""
-    from omegaconf import OmegaConf
-
-    from tsloco.training.run_files import MetricsError, read_metrics
+    from tsloco.runs import MetricsError, RunError, read_metrics, run_summary
 
     try:
         df = read_metrics(path, TIME_LINES)
-    except MetricsError as exc:
+        info = run_summary(path)
+    except (MetricsError, RunError) as exc:
         raise BrowseError(str(exc)) from None
-    cfg_path = os.path.join(path, ".hydra", "config.yaml")
-    if not os.path.isfile(cfg_path):
-        raise BrowseError(f"{path}: no .hydra/config.yaml (cannot tell its action space and seed)")
-    cfg = OmegaConf.load(cfg_path)
-    action = OmegaConf.select(cfg, "action.name")
-    if action is None:
-        raise BrowseError(f"{cfg_path}: no action.name")
     eval_dir = os.path.join(path, "eval")
     tags = sorted(os.listdir(eval_dir)) if os.path.isdir(eval_dir) else []
     rollouts = [(t, os.path.join(eval_dir, t, "rollout.rrd")) for t in tags
                 if os.path.isfile(os.path.join(eval_dir, t, "rollout.rrd"))]
-    return Run(path, str(action), int(cfg.get("seed", 0)), df, rollouts=rollouts)
+    return Run(path, info["action"], info["seed"], df, rollouts=rollouts)
 
 
 def name_runs(runs: list[Run]) -> list[Run]:
