@@ -125,12 +125,13 @@ def test_interpolation_is_continuous(lib, rng):
     for dvv, dpp in ((eps, 0), (-eps, 0), (0, eps), (0, -eps)):
         c1 = interpolate_many(T, sp, np.clip(v + dvv, 0, 2), p + dpp)
         assert np.all(np.abs(c1 - c0) <= dv * abs(dvv) + dp * abs(dpp) + 1e-9)
-    # the scalar reference implementation agrees with the vectorized one, also njit-compiled
-    s = np.array([interpolate(T, sp, pg, a, b) for a, b in zip(v[:50], p[:50])])
-    assert np.allclose(s, c0[:50])
-    numba = pytest.importorskip("numba")
-    f = numba.njit(interpolate)
-    assert np.allclose([f(T, sp, pg, a, b) for a, b in zip(v[:50], p[:50])], c0[:50])
+    # the compiled rule (the kernel calls it per tick) against np.interp: periodic in phase
+    # on each grid speed, then linear across the two neighbouring speeds
+    for a, b in zip(np.r_[v[:40], -0.3, 2.4], np.r_[p[:40], 0.2, 1.7]):
+        rows = np.array([[np.interp(b % 1.0, pg, T[i, :, c], period=1.0) for c in range(T.shape[2])]
+                         for i in range(len(sp))])
+        expect = np.array([np.interp(a, sp, rows[:, c]) for c in range(T.shape[2])])
+        assert np.allclose(interpolate(T, sp, a, b), expect, rtol=1e-12, atol=1e-9)
 
 
 def test_ik_reproduces_feet_through_mujoco(lib, robot, rng):

@@ -33,9 +33,10 @@ import numpy as np
 from rich.console import Console
 from rich.table import Table
 
+from tsloco.env.cassie_env import TICKS
 from tsloco.sim.batch import BatchLoop
 
-STEPS, TICKS = 20, 50
+STEPS = 20  # policy steps of the benchmark trajectory (0.5 s)
 
 
 def _controlled(loop: BatchLoop, reps: int) -> tuple[float, np.ndarray, np.ndarray]:
@@ -193,15 +194,12 @@ def _train_samples_per_s(action: str, iterations: int = 4, workers: int | None =
     import tempfile
 
     import torch
-    from hydra import compose, initialize_config_dir
 
-    from tsloco.config import CONF_DIR
+    from tsloco.config import compose, make_env, ppo_config
     from tsloco.training.runner import TslocoRunner
-    from tsloco.config import make_env, ppo_config
 
-    with initialize_config_dir(config_dir=CONF_DIR, version_base=None):
-        cfg = compose("train", overrides=[f"action={action}", "log.rerun=false",
-                                          f"env.workers={'null' if workers is None else int(workers)}"])
+    cfg = compose("train", [f"action={action}", "log.rerun=false",
+                            f"env.workers={'null' if workers is None else int(workers)}"])
     torch.set_num_threads(int(cfg.train.torch_threads))
     env = make_env(cfg)
     with tempfile.TemporaryDirectory() as tmp:

@@ -9,9 +9,10 @@ model's m·g at load; φ ∈ [0, 1] per leg with linear ramps of width ``phi_ram
 (fraction of the cycle) centred on each touchdown and lift-off.
 
 Storage: ``table`` (n_speeds × n_phase × n_channels) on a uniform speed grid and the
-uniform phase grid ``phase_grid[j] = j / n_phase``. :func:`interpolate` is the one
-interpolation rule, bilinear in speed (clipped to the grid) and in wrap-around phase;
-it is written in plain scalar numpy so that ``numba.njit(interpolate)`` compiles it.
+uniform phase grid ``phase_grid[j] = j / n_phase``. :func:`interpolate` (compiled) is
+the one interpolation rule, bilinear in speed (clamped to the grid) and in wrap-around
+phase: the 2 kHz kernel calls it per tick on the same table (:mod:`tsloco.references.table`),
+and :meth:`ReferenceLibrary.evaluate` at many points through :func:`interpolate_many`.
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ import os
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 PACKAGED = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "data",
                         "references.npz")
@@ -59,46 +61,49 @@ def channel_names() -> list[str]:
     return names
 
 
-# --- interpolation -------------------------------------------------------------------
-def interpolate(table, speeds, phase_grid, v, phase):
-    """Channels (n_channels,) at speed ``v`` and ``phase`` (scalars); numba-compilable.
+# --- interpolation: the one rule, compiled; the 2 kHz kernel calls it per tick -------
+@njit(cache=True)
+def interpolate(table, speeds, v, phase):
+    """Channels (n_channels,) at speed ``v`` and ``phase`` (scalars).
 
-    Bilinear: linear in speed between the two neighbouring grid speeds (``v`` clipped
-    to [speeds[0], speeds[-1]]; the speed grid must be uniform) and linear in phase
-    between neighbouring phase samples with wrap-around (``phase_grid[j] = j / n``).
+    Bilinear: linear in speed between the neighbouring grid speeds (ascending; ``v``
+    clamped to [speeds[0], speeds[-1]]) and linear in phase between neighbouring samples
+    of the uniform grid j / n_phase, wrapping around.
     """
-    ns = speeds.shape[0]
-    npg = phase_grid.shape[0]
-    s = (min(max(v, speeds[0]), speeds[ns - 1]) - speeds[0]) / (speeds[ns - 1] - speeds[0]) * (ns - 1)
-    i = int(s)
-    if i > ns - 2:
-        i = ns - 2
-    a = s - i
-    p = (phase - np.floor(phase)) * npg
-    j = int(p)
-    if j > npg - 1:
-        j = npg - 1
-    b = p - j
-    j1 = j + 1
-    if j1 == npg:
-        j1 = 0
-    return ((1.0 - a) * ((1.0 - b) * table[i, j] + b * table[i, j1])
-            + a * ((1.0 - b) * table[i + 1, j] + b * table[i + 1, j1]))
+    S, P = table.shape[0], table.shape[1]
+    if S == 1 or v <= speeds[0]:
+        i0, i1, ws = 0, 0, 0.0
+    elif v >= speeds[S - 1]:
+        i0, i1, ws = S - 1, S - 1, 0.0
+    else:
+        i1 = np.searchsorted(speeds, v)
+        i0 = i1 - 1
+        ws = (v - speeds[i0]) / (speeds[i1] - speeds[i0])
+    u = (phase % 1.0) * P
+    j0 = int(np.floor(u)) % P
+    j1 = (j0 + 1) % P
+    wp = u - np.floor(u)
+    out = np.empty(table.shape[2])
+    for c in range(table.shape[2]):
+        a = (1 - wp) * table[i0, j0, c] + wp * table[i0, j1, c]
+        b = (1 - wp) * table[i1, j0, c] + wp * table[i1, j1, c]
+        out[c] = (1 - ws) * a + ws * b
+    return out
+
+
+@njit(cache=True)
+def _interpolate_points(table, speeds, v, phase, out):
+    for k in range(v.shape[0]):
+        out[k] = interpolate(table, speeds, v[k], phase[k])
 
 
 def interpolate_many(table: np.ndarray, speeds: np.ndarray, v, phase) -> np.ndarray:
-    """Vectorized :func:`interpolate`: v, phase broadcastable arrays → (..., n_channels)."""
+    """:func:`interpolate` at every point of broadcastable ``v``, ``phase`` → (..., n_channels)."""
     v, phase = np.broadcast_arrays(np.asarray(v, float), np.asarray(phase, float))
-    ns, npg = len(speeds), table.shape[1]
-    s = (np.clip(v, speeds[0], speeds[-1]) - speeds[0]) / (speeds[-1] - speeds[0]) * (ns - 1)
-    i = np.minimum(s.astype(int), ns - 2)
-    a = (s - i)[..., None]
-    p = (phase - np.floor(phase)) * npg
-    j = np.minimum(p.astype(int), npg - 1)
-    b = (p - j)[..., None]
-    j1 = (j + 1) % npg
-    return ((1 - a) * ((1 - b) * table[i, j] + b * table[i, j1])
-            + a * ((1 - b) * table[i + 1, j] + b * table[i + 1, j1]))
+    out = np.empty((v.size, table.shape[2]))
+    _interpolate_points(np.ascontiguousarray(table, float), np.ascontiguousarray(speeds, float),
+                        np.ascontiguousarray(v.ravel()), np.ascontiguousarray(phase.ravel()), out)
+    return out.reshape(v.shape + (table.shape[2],))
 
 
 # --- φ -------------------------------------------------------------------------------

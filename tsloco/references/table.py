@@ -1,12 +1,13 @@
-"""The reference as the 2 kHz kernel reads it: a (speed × phase × channel) grid.
+"""The reference as the 2 kHz kernel reads it: the library's (speed × phase × channel)
+table itself, with the channels the controller and rewards use named here.
 
-Channels: x_ref (6: left x, y, z, right x, y, z; m, heading frame, relative to the
-pelvis origin), F_ref (6, N, a GRF: +z up), φ (2), q_motor (10, rad), the pelvis
-reference height, forward and vertical velocity (3: m, m/s). Bilinear
-interpolation, speed clamped to the grid, phase wrapping around [0, 1). The
-reference library (:mod:`tsloco.references`) owns the content; this module only
-lays it out for compiled code, and provides the standing reference used by tests
-and benchmarks (feet under the hips, F_ref = half the weight each, φ = 1).
+Channels (the library's layout, :data:`tsloco.references.library.SLICES`): x_ref (6:
+left x, y, z, right x, y, z; m, heading frame, relative to the pelvis origin), F_ref
+(6, N once loaded, a GRF: +z up), φ (2), q_motor (10, rad), the pelvis reference
+height, forward and vertical velocity (m, m/s), and the library's other channels.
+The one interpolation rule is :func:`tsloco.references.library.interpolate`. This
+module adds the standing reference used by tests and benchmarks (feet under the hips,
+F_ref = half the weight each, φ = 1).
 """
 
 from __future__ import annotations
@@ -15,23 +16,27 @@ from dataclasses import dataclass
 
 import mujoco
 import numpy as np
-from numba import njit
 
-X_REF, F_REF, PHI, Q_MOTOR = slice(0, 6), slice(6, 12), slice(12, 14), slice(14, 24)
-BASE_Z, BASE_VX, BASE_VZ = 24, 25, 26
-N_CHANNELS = 27
+from tsloco.references.library import N_CHANNELS, SLICES, interpolate
+
+X_REF, F_REF, PHI, Q_MOTOR = SLICES["x_ref"], SLICES["F_ref_bw"], SLICES["phi"], SLICES["q_motor"]
+BASE_Z, BASE_VX, BASE_VZ = SLICES["base_z"].start, SLICES["base_vx"].start, SLICES["base_vz"].start
 
 
 @dataclass
 class RefTable:
     speeds: np.ndarray  # (S,) ascending
     periods: np.ndarray  # (S,) gait period per speed (s)
-    table: np.ndarray  # (S, P, 24) on the uniform phase grid k / P
+    table: np.ndarray  # (S, P, N_CHANNELS) on the uniform phase grid k / P
     name: str = "reference"
+    source_hash: str | None = None  # the library file's hash, when made from one
 
     @property
     def hash(self) -> str:
-        """Content hash (sha256 of the table, speeds and periods), first 16 hex digits."""
+        """The library's hash (the one run manifests record), or for a table not made from
+        a library the content hash (sha256 of table, speeds and periods, 16 hex digits)."""
+        if self.source_hash is not None:
+            return self.source_hash
         import hashlib
 
         h = hashlib.sha256()
@@ -49,25 +54,12 @@ class RefTable:
             raise ValueError("reference table, speeds and periods disagree in length")
 
     def evaluate(self, speed: float, phase: float) -> np.ndarray:
-        return interp_ref(self.table, self.speeds, float(speed), float(phase))
+        return interpolate(self.table, self.speeds, float(speed), float(phase))
 
     @classmethod
-    def from_library(cls, lib, n_phase: int = 200) -> "RefTable":
-        """Lay out a :mod:`tsloco.references` library on a uniform phase grid."""
-        speeds = np.asarray(lib.speeds, float)
-        phase = np.arange(n_phase) / n_phase
-        V, P = np.meshgrid(speeds, phase, indexing="ij")
-        ref = lib.evaluate(V, P)
-        table = np.zeros((len(speeds), n_phase, N_CHANNELS))
-        table[..., X_REF] = np.asarray(ref.x_ref).reshape(len(speeds), n_phase, 6)
-        table[..., F_REF] = np.asarray(ref.F_ref).reshape(len(speeds), n_phase, 6)
-        table[..., PHI] = np.asarray(ref.phi)
-        table[..., Q_MOTOR] = np.asarray(ref.q_motor)
-        table[..., BASE_Z] = np.asarray(ref.base_z)
-        table[..., BASE_VX] = np.asarray(ref.base_vx)
-        table[..., BASE_VZ] = np.asarray(ref.base_vz)
-        periods = np.array([lib.period(v) for v in speeds])
-        return cls(speeds, periods, table, name=f"library {getattr(lib, 'hash', '')}")
+    def from_library(cls, lib) -> "RefTable":
+        """The kernel's view of a loaded :class:`~tsloco.references.library.ReferenceLibrary`."""
+        return cls(lib.speeds, lib.periods, lib.table, name=f"library {lib.hash}", source_hash=lib.hash)
 
     def period(self, speed: float) -> float:
         return float(np.interp(speed, self.speeds, self.periods))
@@ -90,27 +82,3 @@ class RefTable:
         row[Q_MOTOR] = s.motor_pos
         row[BASE_Z] = d.qpos[2]
         return cls(np.zeros(1), np.array([period]), np.tile(row, (1, 2, 1)), name="standing")
-
-
-@njit(cache=True)
-def interp_ref(table, speeds, speed, phase):
-    """Bilinear in (speed, phase); speed clamped, phase wraps. Returns (24,)."""
-    S, P = table.shape[0], table.shape[1]
-    if S == 1 or speed <= speeds[0]:
-        i0, i1, ws = 0, 0, 0.0
-    elif speed >= speeds[S - 1]:
-        i0, i1, ws = S - 1, S - 1, 0.0
-    else:
-        i1 = np.searchsorted(speeds, speed)
-        i0 = i1 - 1
-        ws = (speed - speeds[i0]) / (speeds[i1] - speeds[i0])
-    u = (phase % 1.0) * P
-    j0 = int(np.floor(u)) % P
-    j1 = (j0 + 1) % P
-    wp = u - np.floor(u)
-    out = np.empty(table.shape[2])
-    for c in range(table.shape[2]):
-        a = (1 - wp) * table[i0, j0, c] + wp * table[i0, j1, c]
-        b = (1 - wp) * table[i1, j0, c] + wp * table[i1, j1, c]
-        out[c] = (1 - ws) * a + ws * b
-    return out

@@ -37,7 +37,8 @@ from numba.extending import intrinsic
 from tsloco.control.gains import Gains
 from tsloco.control.laws import ControlGains, controller_torque
 from tsloco.dynamics.mujoco_compiled import LegLayout, MjArrays, heading_from_quat
-from tsloco.references.table import RefTable, interp_ref
+from tsloco.references.library import interpolate
+from tsloco.references.table import RefTable
 from tsloco.robot.model import SimVariant, build_model
 from tsloco.robot.state import RobotIndex
 from tsloco.sim.actuator import ActuatorArrays, ActuatorConfig, actuate
@@ -177,7 +178,7 @@ def _run(n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, motors,
             for i in range(10):
                 q[i] = qpos[motors.qpos[i]]
                 qd[i] = qvel[motors.dof[i]]
-            ref = interp_ref(table, speeds, cmd.speed[e], phase[e])
+            ref = interpolate(table, speeds, cmd.speed[e], phase[e])
             for k in range(2):
                 _mj_objectVelocity(m_ptr, d_ptr, _OBJ_SITE, layout.foot_site[k], vel6.ctypes.data, 0)
                 site_vel[k] = vel6[3:6]
