@@ -7,7 +7,7 @@ state alone (hardware path). Both return :class:`ReducedDynamics`; see
 """
 
 from tsloco.dynamics.core import Partition, ReducedDynamics, reduce, velocity_map
-from tsloco.dynamics.mujoco_backend import MujocoDynamics, random_state
+from tsloco.dynamics.mujoco_backend import MujocoDynamics
 
 BACKENDS = ("mujoco", "pinocchio")
 
@@ -21,4 +21,4 @@ def __getattr__(name):  # Pinocchio is imported lazily (it is large)
 
 
 __all__ = ["BACKENDS", "MujocoDynamics", "Partition", "PinocchioDynamics", "ReducedDynamics",
-           "random_state", "reduce", "velocity_map"]
+           "reduce", "velocity_map"]

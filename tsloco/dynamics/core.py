@@ -97,8 +97,11 @@ class Partition:
         spins = [dof("left-achilles-rod"), dof("right-achilles-rod")]
         ind = ind + motors + spins
         known = sorted(set(range(m.nv)) - set(unknown))
-        motor_cols = np.arange(6, 16)
-        leg_cols = np.array([[6, 7, 8, 9, 10, 16], [11, 12, 13, 14, 15, 17]])
+        col = {j: i for i, j in enumerate(ind)}  # dof → column of the reduced vector
+        motor_cols = np.array([col[j] for j in motors])
+        n_motors = len(motors) // LEGS
+        leg_cols = np.array([[col[j] for j in motors[n_motors * k:n_motors * (k + 1)]] + [col[spins[k]]]
+                             for k in range(LEGS)])
         return cls(nv=m.nv, ind=np.array(ind), dep=np.array(dep), spring=np.array(spring),
                    est_known=np.array(known), est_unknown=np.array(unknown),
                    motor_cols=motor_cols, leg_cols=leg_cols, task_cols=leg_cols[:, TASK_MOTORS])

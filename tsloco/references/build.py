@@ -149,8 +149,8 @@ def build_library(path: str | None = None, params: SpringMassParams = SpringMass
 
     ``progress(stage, i, n, info)`` is called after each gait and each speed's IK.
     """
-    from tsloco.robot.model import robot_model
     from tsloco.references.ik import CassieIK
+    from tsloco.robot.model import robot_mass, robot_model
 
     t0 = time.time()
     m = robot_model()
@@ -177,7 +177,7 @@ def build_library(path: str | None = None, params: SpringMassParams = SpringMass
     table = table.astype(np.float32)
     meta = {"format_version": FORMAT_VERSION, "spring_mass": params.to_dict(),
             "library": {**asdict(lp), "speeds": list(lp.speeds), "com_offset": c.tolist(),
-                        "robot_mass": float(m.body_subtreemass[1])}}
+                        "robot_mass": robot_mass(m)}}
     h = table_hash(table, meta)
     arrays = dict(
         table=table, speeds=np.array(lp.speeds), phase_grid=np.arange(lp.n_phase) / lp.n_phase,

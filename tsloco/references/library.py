@@ -184,10 +184,10 @@ class ReferenceLibrary:
         S = self.slices
         t = table.copy()
         if self.robot_mass is None:
-            from tsloco.robot.model import robot_model
+            from tsloco.robot.model import robot_mass, robot_model
 
             m = robot_model()
-            self.robot_mass = float(m.body_subtreemass[1])
+            self.robot_mass = robot_mass(m)
             self.gravity = float(-m.opt.gravity[2])
         t[..., S["F_ref_bw"]] *= self.robot_mass * self.gravity  # → newtons
         for leg in (0, 1):

@@ -157,3 +157,8 @@ def build_model(variant: SimVariant | str = "floor") -> mujoco.MjModel:
 def robot_model() -> mujoco.MjModel:
     """The robot alone (no floor, no weld): what a controller's model knows."""
     return build_model("floor")
+
+
+def robot_mass(m: mujoco.MjModel) -> float:
+    """The robot's total mass (kg): the subtree of the pelvis, the root of its body tree."""
+    return float(m.body_subtreemass[m.body(PELVIS).id])
