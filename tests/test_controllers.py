@@ -10,7 +10,8 @@ import pytest
 from tsloco.sim.actuator import ActuatorConfig
 from tsloco.control.gains import Gains, GainError
 from tsloco.control.task_space import JointPDController, TaskSpaceController
-from tsloco.dynamics import MujocoDynamics, PinocchioDynamics, random_state
+from states import random_state
+from tsloco.dynamics import MujocoDynamics, PinocchioDynamics
 from tsloco.control.laws import ControlGains, controller_torque
 from tsloco.dynamics.mujoco_compiled import LegLayout, MjArrays, leg_task_dynamics_from_data
 from tsloco.sim.batch import BatchLoop

@@ -5,7 +5,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from tsloco.dynamics import MujocoDynamics, PinocchioDynamics, random_state
+from states import random_state
+from tsloco.dynamics import MujocoDynamics, PinocchioDynamics
 from tsloco.dynamics.mujoco_backend import loop_equalities, loop_residual
 from tsloco.robot.state import RobotIndex, read_state
 

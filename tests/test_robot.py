@@ -3,7 +3,7 @@
 import mujoco
 import numpy as np
 
-from tsloco.dynamics import random_state
+from states import random_state
 from tsloco.robot.state import RobotIndex, heading_rotation, read_state
 from tsloco.sim.single import CassieSim
 
