@@ -56,7 +56,7 @@ def parse_args(argv=None):
 
 
 def build(a):
-    """(environment with --episodes simulations, act(obs) -> actions, label, configuration)."""
+    """(environment with --episodes simulations, policy(obs) -> actions, label, configuration)."""
     from tsloco.config import ConfigError, make_env, validate
 
     run = None
@@ -116,7 +116,7 @@ def legs_touch(d, left: np.ndarray, right: np.ndarray) -> bool:
 def run(a) -> dict:
     import torch
 
-    env, act, label, cfg = build(a)
+    env, policy, label, cfg = build(a)
     n, horizon = env.num_envs, env.max_episode_length
     left, right = _leg_geoms(env.loop.m)
     speed, phase = env.loop.speed.copy(), env.loop.phase.copy()
@@ -127,7 +127,7 @@ def run(a) -> dict:
     obs = env.observation_array()
     with torch.inference_mode():
         for t in range(horizon):
-            obs, _, term, tout, info = env.step_numpy(act(obs))
+            obs, _, term, tout, info = env.step_numpy(policy(obs))
             tilt = env.tilt_deg()  # ended simulations are already reset: only the live ones count
             for e in np.where(alive)[0]:
                 length[e] = t + 1

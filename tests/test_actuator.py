@@ -18,8 +18,8 @@ def test_torque_speed_curve_known_numbers():
 
 @pytest.mark.parametrize("delay", [0, 1, 6])
 def test_delay_line_is_exactly_n_ticks(delay):
-    act = ActuatorModel([10.0, 10.0], [1e9, 1e9], [1.0, 1.0], ActuatorConfig(delay_ticks=delay))
-    out = [act(np.array([0.5 * (t + 1), 50.0]), np.zeros(2)) for t in range(12)]
+    actuator = ActuatorModel([10.0, 10.0], [1e9, 1e9], [1.0, 1.0], ActuatorConfig(delay_ticks=delay))
+    out = [actuator(np.array([0.5 * (t + 1), 50.0]), np.zeros(2)) for t in range(12)]
     for t, o in enumerate(out):
         assert o[0] == (0.0 if t < delay else 0.5 * (t + 1 - delay))
         assert o[1] == (0.0 if t < delay else 10.0)  # clipped to ±τmax before the delay

@@ -84,11 +84,11 @@ def test_table_matches_what_the_policy_observed(tmp_path, frame):
     env.reset_all([0.8], [0.3])
     seen, rng = [], np.random.default_rng(0)
 
-    def act(obs):
+    def policy(obs):
         seen.append(obs.copy())
         return 0.05 * rng.standard_normal((1, 10))
 
-    ep = rollout(env, act, info["steps"], progress=False)[0]
+    ep = rollout(env, policy, info["steps"], progress=False)[0]
     df = episode_table(ep, Kinematics(env.loop.m))
     obs = np.concatenate(seen)[: len(df)]
     feet = df[[f"foot_{s}_{c}" for s in "lr" for c in XYZ]].to_numpy()

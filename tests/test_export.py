@@ -54,12 +54,12 @@ def test_exported_policy_reproduces_in_process_actions(run_dir, tmp_path):
     policy = runner.get_inference_policy()
     seen = []
 
-    def act(obs):
+    def policy_actions(obs):
         seen.append(obs)
         with torch.inference_mode():
             return policy(TensorDict({"policy": torch.as_tensor(obs, dtype=torch.float32)}, batch_size=[2])).numpy()
 
-    rollout(env, act, 10, progress=False)
+    rollout(env, policy_actions, 10, progress=False)
     obs = np.concatenate(seen).astype(np.float32)
     with torch.inference_mode():
         expected = policy(TensorDict({"policy": torch.as_tensor(obs)}, batch_size=[len(obs)])).numpy()

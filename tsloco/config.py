@@ -74,8 +74,8 @@ def env_config(cfg) -> EnvConfig:
 
 def sim_variant(cfg) -> tuple[SimVariant, ActuatorConfig]:
     s = _plain(cfg.sim)
-    act = ActuatorConfig(**s.get("actuator", {}))
-    return SimVariant(s["name"], s.get("weld_height"), tuple(s.get("weld_solref", (0.001, 1.0)))), act
+    actuator = ActuatorConfig(**s.get("actuator", {}))
+    return SimVariant(s["name"], s.get("weld_height"), tuple(s.get("weld_solref", (0.001, 1.0)))), actuator
 
 
 def reference_table(cfg):
@@ -135,11 +135,11 @@ def validate(cfg) -> None:
     try:
         if cfg.action.name not in ACTIONS:
             raise ConfigError(f"action.name must be one of {', '.join(ACTIONS)}")
-        ec = env_config(cfg)
+        env_cfg = env_config(cfg)
         Gains.from_config(_plain(cfg.gains))
         RewardConfig.from_config(_plain(cfg.reward))
         sim_variant(cfg)
-        ppo_config(cfg, ec.num_envs)
+        ppo_config(cfg, env_cfg.num_envs)
         if int(cfg.train.iterations) < 0:
             raise ConfigError("train.iterations must be >= 0")
         if int(cfg.train.save_interval) < 1:
@@ -164,7 +164,7 @@ def make_env(cfg, seed: int | None = None, table=None) -> CassieVecEnv:
     saves loading the reference library again when the caller already has it."""
     if table is None:
         table, _ = reference_table(cfg)
-    variant, act = sim_variant(cfg)
+    variant, actuator = sim_variant(cfg)
     return CassieVecEnv(cfg.action.name, table, env_config(cfg), Gains.from_config(_plain(cfg.gains)),
-                        RewardConfig.from_config(_plain(cfg.reward)), variant, act,
+                        RewardConfig.from_config(_plain(cfg.reward)), variant, actuator,
                         seed=int(cfg.seed if seed is None else seed))

@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from tsloco.defaults import conf_values
-from tsloco.sim import tick_sums as F
+from tsloco.sim import tick_sums
 
 TERMS = ("lfoot", "rfoot", "base_xvel", "base_zvel", "base_zpos", "base_orientation", "base_straight",
          "foot_orientation", "base_linear_accel", "base_angular_vel", "action_smooth")
@@ -72,23 +72,30 @@ class RewardConfig:
 def reward_terms(feat: np.ndarray, n_ticks: int, action: np.ndarray, prev_action: np.ndarray,
                  cfg: RewardConfig) -> dict[str, np.ndarray]:
     """Unweighted r_<term> (N,) from summed features (N, N_FEATURES) and actions (N, 10)."""
-    f = feat / n_ticks
+    mean = feat / n_ticks  # per-tick means of the summed features
+
+    def pair(name):  # (N, 2): left, right
+        return mean[:, tick_sums.SLOT[name]]
+
+    def one(name):  # (N,)
+        return mean[:, tick_sums.SLOT[name].start]
+
     s = cfg.scales
-    phi = np.clip(f[:, F.PHI:F.PHI + 2], 0.0, 1.0)
-    stance = np.exp(-f[:, F.STANCE:F.STANCE + 2])
-    swing = np.exp(-s["foot_swing"] * f[:, F.SWING:F.SWING + 2])
+    phi = np.clip(pair("phi"), 0.0, 1.0)
+    stance = np.exp(-pair("stance"))
+    swing = np.exp(-s["foot_swing"] * pair("swing"))
     foot = phi * stance + (1.0 - phi) * swing
     return {
         "lfoot": foot[:, 0],
         "rfoot": foot[:, 1],
-        "base_xvel": np.exp(-s["base_xvel"] * f[:, F.DVX]),
-        "base_zvel": np.exp(-s["base_zvel"] * f[:, F.DVZ]),
-        "base_zpos": np.exp(-s["base_zpos"] * f[:, F.DZ]),
-        "base_orientation": np.exp(-s["base_orientation"] * f[:, F.ORIENT]),
-        "base_straight": np.exp(-(s["base_straight_pos"] * f[:, F.ABS_Y] + s["base_straight_vel"] * f[:, F.ABS_VY])),
-        "foot_orientation": np.exp(-s["foot_orientation"] * f[:, F.FOOT_ORIENT]),
-        "base_linear_accel": np.exp(-f[:, F.LIN_ACC]),
-        "base_angular_vel": np.exp(-f[:, F.ANG_VEL]),
+        "base_xvel": np.exp(-s["base_xvel"] * one("dvx")),
+        "base_zvel": np.exp(-s["base_zvel"] * one("dvz")),
+        "base_zpos": np.exp(-s["base_zpos"] * one("dz")),
+        "base_orientation": np.exp(-s["base_orientation"] * one("orient")),
+        "base_straight": np.exp(-(s["base_straight_pos"] * one("abs_y") + s["base_straight_vel"] * one("abs_vy"))),
+        "foot_orientation": np.exp(-s["foot_orientation"] * one("foot_orient")),
+        "base_linear_accel": np.exp(-one("lin_acc")),
+        "base_angular_vel": np.exp(-one("ang_vel")),
         "action_smooth": np.exp(-s["action_smooth"] * np.linalg.norm(action - prev_action, axis=1)),
     }
 

@@ -174,10 +174,10 @@ def evaluate(cfg: DictConfig, out_dir: str, run: Run | None = None):
     phases = rng.uniform(0.0, 1.0, len(speeds)) if cfg.phase is None else np.full(len(speeds), float(cfg.phase))
     env.reset_all(speeds, phases)
     if cfg.policy == "zero":
-        act = lambda obs: np.zeros((len(obs), env.num_actions))  # noqa: E731
+        policy = lambda obs: np.zeros((len(obs), env.num_actions))  # noqa: E731
     else:
-        act = policy_fn(run.actor(), bool(cfg.stochastic))
-    episodes = rollout(env, act, info["steps"], progress=bool(cfg.log.progress))
+        policy = policy_fn(run.actor(), bool(cfg.stochastic))
+    episodes = rollout(env, policy, info["steps"], progress=bool(cfg.log.progress))
     kin = Kinematics(env.loop.m)
     df = pd.concat([episode_table(ep, kin, cfg.rate) for ep in episodes], ignore_index=True)
     df.to_parquet(os.path.join(out_dir, "rollouts.parquet"), index=False)

@@ -99,10 +99,10 @@ class LoopTap:
         del self.loop.run  # the class's method again
 
 
-def rollout(env, act, n_steps: int, progress: bool = True, desc: str = "eval") -> list[Episode]:
+def rollout(env, policy, n_steps: int, progress: bool = True, desc: str = "eval") -> list[Episode]:
     """Run every simulation of ``env`` (already reset) for up to ``n_steps`` policy steps.
 
-    ``act(obs (N, 47)) -> actions (N, 10)``. A simulation's episode ends at its first
+    ``policy(obs (N, 47)) -> actions (N, 10)``. A simulation's episode ends at its first
     termination (fall, divergence, non-finite action) or time-out.
     """
     n, loop = env.num_envs, env.loop
@@ -116,7 +116,7 @@ def rollout(env, act, n_steps: int, progress: bool = True, desc: str = "eval") -
     with LoopTap(loop) as tap, torch.inference_mode():
         for i in tqdm(range(n_steps), desc=desc, unit="step", disable=not progress, leave=False):
             buf["phase0"].append(loop.phase.copy())
-            a, _ = sanitize_actions(act(obs))
+            a, _ = sanitize_actions(policy(obs))
             obs, reward, term, tout, info = env.step_numpy(a)
             for k in keys:
                 buf[k].append(tap.last[k].copy())
@@ -196,11 +196,11 @@ def episode_table(ep: Episode, kin: Kinematics, rate: str = "policy") -> pd.Data
 
 
 def policy_fn(actor, stochastic: bool = False):
-    """``act(obs ndarray) -> actions ndarray`` of an rsl-rl actor."""
+    """``policy(obs ndarray) -> actions ndarray`` of an rsl-rl actor."""
 
-    def act(obs: np.ndarray) -> np.ndarray:
+    def policy(obs: np.ndarray) -> np.ndarray:
         o = TensorDict({"policy": torch.as_tensor(obs, dtype=torch.float32)}, batch_size=[len(obs)])
         with torch.inference_mode():
             return actor(o, stochastic_output=stochastic).numpy().astype(float)
 
-    return act
+    return policy
