@@ -104,17 +104,18 @@ def _python_loop_compiled_controller(steps: int = 10) -> float:
     compiled controller (``controller_torque``) between ``mj_step1`` and ``mj_step2``."""
     from tsloco.control.gains import Gains
     from tsloco.sim.actuator import actuate
-    from tsloco.dynamics.mujoco_compiled import LegLayout
-    from tsloco.sim.batch import controller_torque
+    from tsloco.control.laws import ControlGains, controller_torque
+    from tsloco.dynamics.mujoco_compiled import LegLayout, MjArrays
     from tsloco.references.table import RefTable
     from tsloco.sim.single import CassieSim
 
     sim = CassieSim("floor")
     m, d, idx, g = sim.m, sim.d, sim.idx, Gains()
-    lay = LegLayout.from_model(m).args()
+    lay, gains = LegLayout.from_model(m), ControlGains.from_gains(g)
     row = RefTable.standing(m).evaluate(0.0, 0.0)
     M = np.zeros((m.nv, m.nv))
-    res, theta = np.zeros(10), g.theta_ref()
+    data = MjArrays.of(d, M)
+    res = np.zeros(10)
     buf, head = np.zeros((sim.actuator.cfg.delay_ticks + 1, 10)), 0
 
     def tick():
@@ -122,10 +123,7 @@ def _python_loop_compiled_controller(steps: int = 10) -> float:
         mujoco.mj_step1(m, d)
         mujoco.mj_fullM(m, d, M)
         q, qd = d.qpos[idx.motor_qpos], d.qvel[idx.motor_dof]
-        tau, _, _ = controller_torque(True, q, qd, row, res, theta, d.qpos, d.qvel, M, d.xpos, d.xmat,
-                                      d.xanchor, d.xaxis, d.site_xpos, d.subtree_com, g.kp_swing, g.kd_swing,
-                                      g.kp_stance, g.kd_stance, g.kp_orient, g.kd_orient, g.kp_joint10,
-                                      g.kd_joint10, *lay)
+        tau, _, _ = controller_torque(True, q, qd, row, res, data, lay, gains)
         applied, head = actuate(tau, qd, idx.torque_limit, idx.max_speed, buf, head, True)
         d.ctrl[idx.actuator] = applied / idx.gear
         mujoco.mj_step2(m, d)

@@ -6,11 +6,7 @@ observation of 47 values, action of 10 values in [−1, 1] scaled to residuals,
 deviation, when ``max_tilt_deg`` is set and the pelvis tilts more), commanded speed
 sampled per episode, randomized initial phase and base velocity.
 
-Observation order (47): v_cmd (1); base linear velocity (3, world) and angular
-velocity (3, pelvis frame); base quaternion w, x, y, z (4); motor positions (10)
-and velocities (10) in the motor order; shin and tarsus positions (4) and
-velocities (4), left then right; feet relative to the base in the heading frame
-(6, left then right); sin and cos of 2π·phase (2).
+The observation's layout and assembly: :mod:`tsloco.env.observation`.
 
 Bad input: a non-finite action ends that episode (flag ``nan_action``, counter
 ``stats["nan_actions"]``); a diverging simulation ends it too (``diverged``);
@@ -33,14 +29,13 @@ from tsloco.sim import tick_sums
 from tsloco.env.init_state import InitialStates
 from tsloco.env.rewards import TERMS, RewardConfig, reward_terms, total_reward
 from tsloco.sim.batch import ACTIONS, BatchLoop
+from tsloco.env.observation import OBS_DIM, OBS_LAYOUT, observe
 from tsloco.robot.model import SimVariant
 from tsloco.references.table import RefTable
 from tsloco.robot.state import check_frame, pelvis_tilt_deg
 
-OBS_DIM, ACT_DIM, TICKS = 47, 10, 50
+ACT_DIM, TICKS = 10, 50
 TICK_DT = 0.0005  # s: the MJCF's timestep (2 kHz); a policy step is TICKS ticks (40 Hz)
-OBS_LAYOUT = (("cmd_vx", 1), ("base_linvel", 3), ("base_angvel", 3), ("base_quat", 4), ("motor_pos", 10),
-              ("motor_vel", 10), ("passive_pos", 4), ("passive_vel", 4), ("feet_pos", 6), ("phase_sin_cos", 2))
 
 
 def sanitize_actions(actions, n: int | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -142,7 +137,7 @@ class CassieVecEnv(VecEnv):
         return self._obs.copy()
 
     def _observe(self) -> np.ndarray:
-        return self.loop.observe()
+        return observe(self.loop)
 
     def tilt_deg(self) -> np.ndarray:
         """Angle (deg) between each pelvis's z axis and the world's: cos = 1 − 2(x² + y²)."""

@@ -138,19 +138,19 @@ class RobotIndex:
         motors = [f"{s}-{j}" for s in SIDES for j in MOTOR_JOINTS]
         passive = [f"{s}-{j}" for s in SIDES for j in PASSIVE_JOINTS]
         springs = [f"{s}-{j}" for s in SIDES for j in SPRING_JOINTS]
-        act = np.array([m.actuator(n).id for n in motors])
-        if not all(m.actuator_trnid[a, 0] == jnt(n).id for a, n in zip(act, motors)):
+        actuator_id = np.array([m.actuator(n).id for n in motors])
+        if not all(m.actuator_trnid[a, 0] == jnt(n).id for a, n in zip(actuator_id, motors)):
             raise ValueError("actuator transmission does not match the motor joint names")
-        gear = m.actuator_gear[act, 0].copy()
-        ctrl_max = np.abs(m.actuator_ctrlrange[act]).max(axis=1)
-        rpm = m.actuator_user[act, 0].copy()  # Menagerie: max no-load motor RPM
+        gear = m.actuator_gear[actuator_id, 0].copy()
+        ctrl_max = np.abs(m.actuator_ctrlrange[actuator_id]).max(axis=1)
+        rpm = m.actuator_user[actuator_id, 0].copy()  # Menagerie: max no-load motor RPM
         return cls(
             motor_qpos=np.array([jnt(n).qposadr[0] for n in motors]),
             motor_dof=np.array([jnt(n).dofadr[0] for n in motors]),
             passive_qpos=np.array([jnt(n).qposadr[0] for n in passive]),
             passive_dof=np.array([jnt(n).dofadr[0] for n in passive]),
             spring_dof=np.array([jnt(n).dofadr[0] for n in springs]),
-            actuator=act,
+            actuator=actuator_id,
             gear=gear,
             torque_limit=gear * ctrl_max,
             max_speed=rpm * 2.0 * np.pi / 60.0 / gear,

@@ -36,7 +36,7 @@ from numba.extending import intrinsic
 
 from tsloco.control.gains import Gains
 from tsloco.control.laws import ControlGains, controller_torque
-from tsloco.dynamics.mujoco_compiled import LegLayout, MjArrays, heading_from_quat
+from tsloco.dynamics.mujoco_compiled import LegLayout, MjArrays
 from tsloco.references.library import interpolate
 from tsloco.references.table import RefTable
 from tsloco.robot.model import SimVariant, build_model
@@ -69,7 +69,7 @@ _OBJ_SITE = int(mujoco.mjtObj.mjOBJ_SITE)
 
 
 @intrinsic
-def _as_ptr(typingctx, addr):
+def as_ptr(typingctx, addr):
     """int address → float64* (for numba.carray over mjData's own memory)."""
     sig = types.CPointer(types.float64)(types.intp)
 
@@ -153,19 +153,19 @@ def _run(n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, motors,
         if not alive[e]:
             continue
         m_ptr, d_ptr, f = sims.model, sims.data[e], sims.fields[e]
-        qpos = numba.carray(_as_ptr(f[QPOS]), (nq,))
-        qvel = numba.carray(_as_ptr(f[QVEL]), (nv,))
-        ctrl = numba.carray(_as_ptr(f[CTRL]), (nu,))
-        site_xpos = numba.carray(_as_ptr(f[SITE_XPOS]), (nsite, 3))
-        qacc = numba.carray(_as_ptr(f[QACC]), (nv,))
-        site_xmat = numba.carray(_as_ptr(f[SITE_XMAT]), (nsite, 9))
-        sensordata = numba.carray(_as_ptr(f[SENSORDATA]), (dims[NSENSORDATA],))
+        qpos = numba.carray(as_ptr(f[QPOS]), (nq,))
+        qvel = numba.carray(as_ptr(f[QVEL]), (nv,))
+        ctrl = numba.carray(as_ptr(f[CTRL]), (nu,))
+        site_xpos = numba.carray(as_ptr(f[SITE_XPOS]), (nsite, 3))
+        qacc = numba.carray(as_ptr(f[QACC]), (nv,))
+        site_xmat = numba.carray(as_ptr(f[SITE_XMAT]), (nsite, 9))
+        sensordata = numba.carray(as_ptr(f[SENSORDATA]), (dims[NSENSORDATA],))
         M = sims.M[e]
-        data = MjArrays(qpos, qvel, M, numba.carray(_as_ptr(f[XPOS]), (nbody, 3)),
-                        numba.carray(_as_ptr(f[XMAT]), (nbody, 9)),
-                        numba.carray(_as_ptr(f[XANCHOR]), (njnt, 3)),
-                        numba.carray(_as_ptr(f[XAXIS]), (njnt, 3)), site_xpos,
-                        numba.carray(_as_ptr(f[SUBTREE_COM]), (nbody, 3)))
+        data = MjArrays(qpos, qvel, M, numba.carray(as_ptr(f[XPOS]), (nbody, 3)),
+                        numba.carray(as_ptr(f[XMAT]), (nbody, 9)),
+                        numba.carray(as_ptr(f[XANCHOR]), (njnt, 3)),
+                        numba.carray(as_ptr(f[XAXIS]), (njnt, 3)), site_xpos,
+                        numba.carray(as_ptr(f[SUBTREE_COM]), (nbody, 3)))
         vel6 = np.empty(6)
         site_vel = np.empty((2, 3))
         grf = np.empty(6)
@@ -211,40 +211,6 @@ def _run(n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, motors,
                 alive[e] = False
                 break
         _mj_kinematics(m_ptr, d_ptr)  # positions (sites) consistent with the final qpos
-
-
-@njit(cache=True)
-def _observe(obs, f_ptr, dims, speed, phase, motor_q, motor_d, passive_q, passive_d, foot_site, pelvis):
-    """The policy's observation of every simulation, compiled (layout: tsloco.env.cassie_env):
-    v_cmd, base linear/angular velocity, quaternion, motor and passive encoders, feet relative
-    to the pelvis in the heading frame, sin/cos of 2π·phase."""
-    nq, nv, nbody, nsite = dims[NQ], dims[NV], dims[NBODY], dims[NSITE]
-    for e in range(obs.shape[0]):
-        qpos = numba.carray(_as_ptr(f_ptr[e, QPOS]), (nq,))
-        qvel = numba.carray(_as_ptr(f_ptr[e, QVEL]), (nv,))
-        xpos = numba.carray(_as_ptr(f_ptr[e, XPOS]), (nbody, 3))
-        site_xpos = numba.carray(_as_ptr(f_ptr[e, SITE_XPOS]), (nsite, 3))
-        o = obs[e]
-        o[0] = speed[e]
-        for i in range(6):
-            o[1 + i] = qvel[i]
-        for i in range(4):
-            o[7 + i] = qpos[3 + i]
-        for i in range(10):
-            o[11 + i] = qpos[motor_q[i]]
-            o[21 + i] = qvel[motor_d[i]]
-        for i in range(4):
-            o[31 + i] = qpos[passive_q[i]]
-            o[35 + i] = qvel[passive_d[i]]
-        R = heading_from_quat(qpos[3:7])
-        for k in range(2):
-            for r in range(3):
-                acc = 0.0
-                for c in range(3):
-                    acc += (site_xpos[foot_site[k], c] - xpos[pelvis, c]) * R[c, r]
-                o[39 + 3 * k + r] = acc
-        ph = 2.0 * np.pi * phase[e]
-        o[45], o[46] = np.sin(ph), np.cos(ph)
 
 
 class BatchLoop:
@@ -293,16 +259,6 @@ class BatchLoop:
         self.features = np.zeros((n_envs, N_FEATURES))
         for e in range(n_envs):
             self.reset(e)
-
-    def observe(self, out: np.ndarray | None = None) -> np.ndarray:
-        """(N, 47) observations of all simulations at their current state (compiled; the
-        layout of :mod:`tsloco.env.cassie_env`)."""
-        out = np.empty((self.n, 47)) if out is None else out
-        idx = self.idx
-        _observe(out, self.sims.fields, self.sims.dims, self.speed, self.phase, idx.motor_qpos.astype(np.int64),
-                 idx.motor_dof.astype(np.int64), idx.passive_qpos.astype(np.int64),
-                 idx.passive_dof.astype(np.int64), idx.foot_site.astype(np.int64), int(idx.pelvis_body))
-        return out
 
     def reset(self, e: int, qpos=None, qvel=None, speed: float = 0.0, phase: float = 0.0) -> None:
         d = self.datas[e]
