@@ -12,11 +12,15 @@ All quantities are joint-side (N·m, rad/s); ``ωmax`` is the no-load motor spee
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
 from numba import njit
+
+from tsloco.defaults import conf_values
+
+PAPER = "sim/actuator/paper.yaml"  # the defaults: the authors' actuator model
 
 
 class ActuatorArrays(NamedTuple):
@@ -77,8 +81,8 @@ def torque_speed_limit(tau: np.ndarray, omega: np.ndarray, tau_max: np.ndarray,
 class ActuatorConfig:
     """``delay_ticks``: torque delay in 2 kHz ticks; ``speed_limit``: apply the curve."""
 
-    delay_ticks: int = 6
-    speed_limit: bool = True
+    delay_ticks: int = field(default_factory=lambda: conf_values(PAPER)["delay_ticks"])
+    speed_limit: bool = field(default_factory=lambda: conf_values(PAPER)["speed_limit"])
 
     def __post_init__(self):
         if int(self.delay_ticks) != self.delay_ticks or self.delay_ticks < 0:
