@@ -43,10 +43,11 @@ from tqdm import tqdm
 if __package__ in (None, ""):
     sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 from analysis.common import AnalysisError, cli, make_env, out_dir, save_figure, train_config, write_json  # noqa: E402
+from tsloco.env.observation import OBS_SLICES  # noqa: E402
 from tsloco.robot.state import pelvis_tilt_deg  # noqa: E402
 
-FEET = slice(39, 45)  # OBS_LAYOUT "feet_pos": L x y z, R x y z
-QUAT = slice(7, 11)  # OBS_LAYOUT "base_quat": w x y z
+FEET = OBS_SLICES["feet_pos"]  # L x y z, R x y z (heading frame)
+QUAT = OBS_SLICES["base_quat"]  # w x y z
 SCENARIOS = ("single_step", "episode")
 AXES = ("x", "y", "z")
 DEFAULT_VARIANTS = ("task:-2.5", "joint:-1.5", "joint:-1.0")
