@@ -1,5 +1,9 @@
 """From the Hydra configuration to validated parts: env, gains, reward, PPO config.
 
+:func:`build` turns a composed configuration into :class:`Parts` once: every value
+checked and typed, the reference loaded, and :meth:`Parts.make_env` builds the env from
+them; :func:`validate` is the same check without loading the reference.
+
 :func:`compose` is the one way to compose ``conf/`` (``train.yaml``, ``eval.yaml``)
 outside a Hydra app: the commands' checks before any directory exists, the analysis
 scripts, the benchmark and the tests. Everything is checked here, before any run
@@ -10,6 +14,7 @@ fast with a clear message.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
@@ -130,16 +135,38 @@ def ppo_config(cfg, num_envs: int) -> dict:
     }
 
 
-def validate(cfg) -> None:
-    """Raise :class:`ConfigError` for any invalid value (no side effects)."""
+@dataclass
+class Parts:
+    """A configuration as validated, typed parts (:func:`build`)."""
+
+    action: str  # task or joint
+    env: EnvConfig
+    gains: Gains
+    reward: RewardConfig
+    variant: SimVariant
+    actuator: ActuatorConfig
+    ppo: dict  # rsl-rl OnPolicyRunner train_cfg (ppo_config)
+    seed: int
+    reference: object | None  # RefTable; None from validate (nothing loaded)
+
+    def make_env(self, seed: int | None = None) -> CassieVecEnv:
+        if self.reference is None:
+            raise ValueError("these parts were built without their reference (validate); use build(cfg)")
+        return CassieVecEnv(self.action, self.reference, self.env, self.gains, self.reward, self.variant,
+                            self.actuator, seed=self.seed if seed is None else int(seed))
+
+
+def build(cfg, reference: bool = True, table=None) -> Parts:
+    """The parts of ``cfg``, every value checked (:class:`ConfigError` names the key).
+    ``reference``: load the reference library (``table``: one the caller already has)."""
     try:
         if cfg.action.name not in ACTIONS:
             raise ConfigError(f"action.name must be one of {', '.join(ACTIONS)}")
         env_cfg = env_config(cfg)
-        Gains.from_config(_plain(cfg.gains))
-        RewardConfig.from_config(_plain(cfg.reward))
-        sim_variant(cfg)
-        ppo_config(cfg, env_cfg.num_envs)
+        gains = Gains.from_config(_plain(cfg.gains))
+        reward_cfg = RewardConfig.from_config(_plain(cfg.reward))
+        variant, actuator = sim_variant(cfg)
+        ppo = ppo_config(cfg, env_cfg.num_envs)
         if int(cfg.train.iterations) < 0:
             raise ConfigError("train.iterations must be >= 0")
         if int(cfg.train.save_interval) < 1:
@@ -157,14 +184,18 @@ def validate(cfg) -> None:
         raise
     except (ValueError, TypeError, KeyError) as exc:
         raise ConfigError(str(exc)) from None
+    if reference and table is None:
+        table, _ = reference_table(cfg)
+    return Parts(cfg.action.name, env_cfg, gains, reward_cfg, variant, actuator, ppo, int(cfg.seed),
+                 table if reference else None)
+
+
+def validate(cfg) -> None:
+    """Raise :class:`ConfigError` for any invalid value (no side effects, nothing loaded)."""
+    build(cfg, reference=False)
 
 
 def make_env(cfg, seed: int | None = None, table=None) -> CassieVecEnv:
     """The training environment of ``cfg``; ``table`` (from :func:`reference_table`)
     saves loading the reference library again when the caller already has it."""
-    if table is None:
-        table, _ = reference_table(cfg)
-    variant, actuator = sim_variant(cfg)
-    return CassieVecEnv(cfg.action.name, table, env_config(cfg), Gains.from_config(_plain(cfg.gains)),
-                        RewardConfig.from_config(_plain(cfg.reward)), variant, actuator,
-                        seed=int(cfg.seed if seed is None else seed))
+    return build(cfg, table=table).make_env(seed)

@@ -11,7 +11,7 @@ import torch
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig
 
-from tsloco.config import make_env, ppo_config, reference_table, validate
+from tsloco.config import build
 from tsloco.runs import open_resume
 from tsloco.training.run_files import MetricsCSV, write_manifest
 from tsloco.training.runner import TrainingInterrupted, TslocoRunner
@@ -39,12 +39,11 @@ def train(cfg: DictConfig) -> str:
         if kept != before:
             print(f"resume: metrics.csv cut back from {before} to {kept} rows (checkpoint iteration {resume_it})",
                   file=sys.stderr)
-    validate(cfg)
+    parts = build(cfg)  # every value checked, the reference loaded: once
     torch.set_num_threads(int(cfg.train.torch_threads))
-    seed_everything(int(cfg.seed))
-    table, lib = reference_table(cfg)
-    env = make_env(cfg, table=table)
-    runner = TslocoRunner(env, ppo_config(cfg, env.num_envs), run_dir, device=cfg.train.device,
+    seed_everything(parts.seed)
+    env = parts.make_env()
+    runner = TslocoRunner(env, parts.ppo, run_dir, device=cfg.train.device,
                           save_every_min=float(cfg.train.get("save_every_min", 10.0) or 0.0), purge_step=resume_it)
     recorder = rerun_recorder(run_dir, cfg, resume_iteration=resume_it)
     if recorder is not None:
@@ -52,7 +51,7 @@ def train(cfg: DictConfig) -> str:
     if resumed is not None:
         runner.load_state(resumed.state)
         print(f"resumed {resumed.checkpoint} at iteration {runner.current_learning_iteration}")
-    write_manifest(run_dir, lib.hash, {"action": cfg.action.name, "seed": int(cfg.seed)})
+    write_manifest(run_dir, parts.reference.hash, {"action": parts.action, "seed": parts.seed})
     print(f"run directory: {run_dir}")
     try:
         runner.learn(int(cfg.train.iterations))
