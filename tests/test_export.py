@@ -27,7 +27,7 @@ def run_dir(tmp_path_factory):
     env = make_env(cfg)
     runner = TslocoRunner(env, ppo_config(cfg, env.num_envs), str(run))
     runner.learn(1)
-    write_manifest(str(run), reference_table(cfg)[1].hash)
+    write_manifest(str(run), reference_table(cfg).hash)
     return run
 
 

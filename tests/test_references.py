@@ -249,8 +249,9 @@ def test_reference_robot_mass_reaches_the_library_through_the_config():
     """conf/reference/default.yaml's robot_mass scales F_ref (it used to be dropped)."""
     from tsloco.config import compose, reference_table
     from tsloco.references.table import F_REF
+    from tsloco.robot.model import robot_mass, robot_model
 
-    tables = [reference_table(compose("train", ov)) for ov in ([], ["reference.robot_mass=30.0"])]
-    (t0, lib0), (t1, lib1) = tables
-    assert lib1.robot_mass == 30.0 and lib0.robot_mass != 30.0
-    np.testing.assert_allclose(t1.table[:, :, F_REF] * lib0.robot_mass, t0.table[:, :, F_REF] * 30.0, rtol=1e-12)
+    t0, t1 = [reference_table(compose("train", ov)) for ov in ([], ["reference.robot_mass=30.0"])]
+    m0 = robot_mass(robot_model())  # the default: the MuJoCo model's mass
+    assert abs(m0 - 30.0) > 1.0
+    np.testing.assert_allclose(t1.table[:, :, F_REF] * m0, t0.table[:, :, F_REF] * 30.0, rtol=1e-12)

@@ -84,20 +84,20 @@ def sim_variant(cfg) -> tuple[SimVariant, ActuatorConfig]:
 
 
 def reference_table(cfg):
-    """The reference library named by ``cfg.reference``, laid out for the kernel."""
+    """The reference named by ``cfg.reference`` as the kernel reads it (a
+    :class:`~tsloco.references.table.RefTable`; its ``hash`` is the library's)."""
     from tsloco.references.table import RefTable
 
     r = _plain(cfg.reference)
     if r.get("name") == "standing":
         from tsloco.robot.model import robot_model
 
-        table = RefTable.standing(robot_model())
-        return table, table
+        return RefTable.standing(robot_model())
     from tsloco.references import load_library
 
     lib = load_library(path=r.get("path"), phi_ramp=r.get("phi_ramp"), swing_height=r.get("swing_height"),
                        robot_mass=r.get("robot_mass"))
-    return RefTable.from_library(lib), lib
+    return RefTable.from_library(lib)
 
 
 def ppo_config(cfg, num_envs: int) -> dict:
@@ -185,7 +185,7 @@ def build(cfg, reference: bool = True, table=None) -> Parts:
     except (ValueError, TypeError, KeyError) as exc:
         raise ConfigError(str(exc)) from None
     if reference and table is None:
-        table, _ = reference_table(cfg)
+        table = reference_table(cfg)
     return Parts(cfg.action.name, env_cfg, gains, reward_cfg, variant, actuator, ppo, int(cfg.seed),
                  table if reference else None)
 

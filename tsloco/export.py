@@ -82,7 +82,7 @@ def sidecar(run: Run, files: dict) -> dict:
     cfg = run.config
     env_cfg = env_config(cfg)
     action = str(cfg.action.name)
-    _, lib = reference_table(cfg)
+    reference = reference_table(cfg)
     plain = lambda node: OmegaConf.to_container(node, resolve=True)  # noqa: E731
     units = ["m"] * 6 + ["rad"] * 4 if action == "task" else ["rad"] * 10
     return {
@@ -110,7 +110,7 @@ def sidecar(run: Run, files: dict) -> dict:
                     "phase": "advanced every tick by dt / period(v_cmd) (reference library)"},
         "gains": plain(cfg.gains),
         "actuator": plain(cfg.sim.actuator) if "actuator" in cfg.sim else None,
-        "reference": {"config": plain(cfg.reference), "library_hash": lib.hash,
+        "reference": {"config": plain(cfg.reference), "library_hash": reference.hash,
                       "trained_library_hash": run.trained_reference_hash},
         "env": {"episode_steps": int(cfg.env.episode_steps), "speed_range": list(cfg.env.speed_range),
                 "fall_height": float(cfg.env.fall_height)},

@@ -38,7 +38,7 @@ class CassieGymEnv(gym.Env):
         from tsloco.config import reference_table
 
         cfg = OmegaConf.create({"reference": {"name": self._spec["reference"]}})
-        table, _ = reference_table(cfg)
+        table = reference_table(cfg)
         return CassieVecEnv(self._spec["action"], table, self._cfg, seed=seed)
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):

@@ -160,7 +160,7 @@ def evaluate(cfg: DictConfig, out_dir: str, run: Run | None = None):
         check_options(cfg)
     base, info = run_config(cfg, run)
     os.makedirs(out_dir, exist_ok=True)
-    table, lib = reference_table(base)
+    table = reference_table(base)
     env = make_env(base, table=table)
     if abs(env.loop.dt - TICK_DT) > 1e-12:
         raise EvalError(f"the model's timestep is {env.loop.dt}, expected {TICK_DT}")
@@ -194,7 +194,7 @@ def evaluate(cfg: DictConfig, out_dir: str, run: Run | None = None):
                         floor=env.loop.variant.name != "hung")
         rec.flush()
         rec.disconnect()
-    ref_hash = lib.hash
+    ref_hash = table.hash
     trained_hash = run.trained_reference_hash if run else None
     change = run.reference_change(ref_hash) if run else None
     if change:
