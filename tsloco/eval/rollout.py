@@ -65,7 +65,7 @@ class Episode:
     phase0: np.ndarray  # (S,) phase at each step's first tick
     qpos: np.ndarray  # (S, T, nq) at the start of each tick
     qvel: np.ndarray  # (S, T, nv)
-    ref: np.ndarray  # (S, T, 27) reference rows (tsloco.references.table channels), x_ref and F_ref in H
+    ref: np.ndarray  # (S, T, N_CHANNELS) reference rows (tsloco.references.table channels), x_ref and F_ref in H
     grf: np.ndarray  # (S, T, 6) measured GRF of each tick, world, L xyz R xyz
     x_target: np.ndarray  # (S, T, 6) x_ref + residual in H (task space; zeros for joint)
     actions: np.ndarray  # (S, 10) as applied (tsloco.env.cassie_env.sanitize_actions)
