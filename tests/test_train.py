@@ -82,6 +82,33 @@ def test_resume_continues_the_iteration_count(tmp_path):
     assert r.returncode != 0 and "does not exist" in r.stderr
 
 
+def test_resume_may_lower_the_learning_rate_and_nothing_of_the_recipe_else(tmp_path):
+    import json
+
+    from omegaconf import OmegaConf
+
+    run = tmp_path / "run"
+    _train([*TINY, "ppo.learning_rate=1e-3", f"hydra.run.dir={run}"], tmp_path)
+    r = _train([f"resume={run}", "ppo.learning_rate=2.5e-4", "train.iterations=1"], tmp_path)
+    assert "ppo.learning_rate 0.001 -> 0.00025" in r.stderr
+    rows = _rows(run)
+    assert [float(r["learning_rate"]) for r in rows] == [1e-3, 2.5e-4]
+    ck = torch.load(run / "checkpoints" / "latest.pt", weights_only=False)
+    assert ck["optimizer_state_dict"]["param_groups"][0]["lr"] == 2.5e-4
+    assert OmegaConf.load(run / ".hydra" / "config.yaml").ppo.learning_rate == 2.5e-4
+    resumes = json.loads((run / "manifest.json").read_text())["resumes"]
+    assert resumes == [{"iteration": 1, "changed": {"ppo.learning_rate": [1e-3, 2.5e-4]}}]
+    _train([f"resume={run}", "train.iterations=1"], tmp_path)  # a plain resume keeps the lowered step, and the history
+    assert float(_rows(run)[-1]["learning_rate"]) == 2.5e-4
+    assert json.loads((run / "manifest.json").read_text())["resumes"] == resumes
+    for bad in ("env.num_envs=4", "ppo.learning_rate=-1"):
+        r = _train([f"resume={run}", bad], tmp_path, check=False)
+        assert r.returncode != 0 and "Traceback" not in r.stderr, r.stderr
+        assert ("cannot change on resume (valid: train.iterations" in r.stderr if bad.startswith("env")
+                else "learning_rate" in r.stderr), r.stderr
+    assert len(_rows(run)) == 3
+
+
 def _start(args, run, tmp_path):
     return subprocess.Popen([sys.executable, "-m", "tsloco.train", *TINY, "train.iterations=1000", *args,
                              f"hydra.run.dir={run}"], cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,

@@ -73,8 +73,15 @@ def validate_overrides(argv: list[str]) -> None:
     for ov in variants:
         try:
             cfg = compose("train", overrides=ov)
-            if cfg.resume:
-                continue  # the resumed run's own configuration is used
+            if cfg.resume:  # the resumed run's own configuration, with what may change on resume
+                from tsloco.runs import CheckpointError, resolve, saved_config
+                from tsloco.training.resume import override_keys, resumed_config
+
+                try:
+                    saved = saved_config(resolve(cfg.resume)[0])
+                except CheckpointError as exc:
+                    raise SystemExit(f"error: resume: {exc}") from None
+                cfg = resumed_config(saved, cfg, override_keys(ov))[0]
             validate(cfg)
         except (HydraException, OmegaConfBaseException) as exc:
             raise SystemExit(f"error: {compose_error(exc)}") from None

@@ -13,6 +13,7 @@ from omegaconf import DictConfig
 
 from tsloco.config import build
 from tsloco.runs import open_resume
+from tsloco.training.resume import apply_learning_rate, override_keys, resumed_config, write_config
 from tsloco.training.run_files import MetricsCSV, write_manifest
 from tsloco.training.runner import TrainingInterrupted, TslocoRunner
 from tsloco.viz.training import from_config as rerun_recorder  # train.rrd
@@ -26,15 +27,14 @@ def seed_everything(seed: int) -> None:
 
 def train(cfg: DictConfig) -> str:
     run_dir = HydraConfig.get().runtime.output_dir
-    resumed, resume_it = None, None
+    resumed, resume_it, changed = None, None, {}
     if cfg.resume:
         resumed = open_resume(cfg.resume, warn=lambda m: print(m, file=sys.stderr))
         run_dir, resume_it = resumed.run_dir, resumed.iteration
-        saved = resumed.config
-        saved.train.iterations = cfg.train.iterations
-        if "save_every_min" in cfg.train:
-            saved.train.save_every_min = cfg.train.save_every_min
-        cfg = saved
+        cfg, changed = resumed_config(resumed.config, cfg, override_keys(HydraConfig.get().overrides.task))
+        if changed:
+            write_config(run_dir, cfg)
+            print("resume: " + ", ".join(f"{k} {a} -> {b}" for k, (a, b) in changed.items()), file=sys.stderr)
         before, kept = MetricsCSV(os.path.join(run_dir, "metrics.csv")).truncate(resume_it)
         if kept != before:
             print(f"resume: metrics.csv cut back from {before} to {kept} rows (checkpoint iteration {resume_it})",
@@ -50,8 +50,16 @@ def train(cfg: DictConfig) -> str:
         runner.callbacks.append(recorder)
     if resumed is not None:
         runner.load_state(resumed.state)
+        if "ppo.learning_rate" in changed:
+            apply_learning_rate(runner.alg, cfg.ppo.learning_rate)
         print(f"resumed {resumed.checkpoint} at iteration {runner.current_learning_iteration}")
-    write_manifest(run_dir, parts.reference.hash, {"action": parts.action, "seed": parts.seed})
+    extra = {"action": parts.action, "seed": parts.seed}
+    if resumed is not None:
+        history = list(resumed.manifest.get("resumes", []))
+        if changed:
+            history.append({"iteration": resume_it, "changed": changed})
+        extra["resumes"] = history
+    write_manifest(run_dir, parts.reference.hash, extra)
     print(f"run directory: {run_dir}")
     try:
         runner.learn(int(cfg.train.iterations))

@@ -1,0 +1,69 @@
+"""What a resumed run may change (``python -m tsloco.train resume=RUN key=value``).
+
+A resumed run keeps the configuration its checkpoints were trained with. Only the keys
+in :data:`RESUME_KEYS` can change on resume: the length of training, resources, logging,
+and the Adam step (``ppo.learning_rate``, ``ppo.schedule``) for a decaying or lowered
+step late in training. Any other override is refused with the list of valid ones. A
+change is written back to the run's ``.hydra/config.yaml`` (the run's current recipe,
+so a later plain resume keeps it) and recorded in ``manifest.json`` under ``resumes``;
+``metrics.csv`` has the learning rate of every iteration.
+"""
+
+from __future__ import annotations
+
+import os
+
+from omegaconf import DictConfig, OmegaConf
+
+from tsloco.config import ConfigError
+
+RESUME_KEYS = ("train.iterations", "train.save_every_min", "train.save_interval", "train.torch_threads",
+               "env.workers", "ppo.learning_rate", "ppo.schedule",
+               "log.rerun_rollout_every", "log.rerun_rollout_speed", "log.rerun_hz")
+RECIPE_KEYS = ("ppo.learning_rate", "ppo.schedule")  # changes to the learning itself: recorded
+
+
+def override_keys(overrides) -> list[str]:
+    """The config keys of Hydra command-line overrides (``+``/``~`` prefixes dropped)."""
+    keys = []
+    for o in overrides:
+        if "=" not in o and not o.startswith("~"):
+            continue
+        k = o.split("=", 1)[0].lstrip("+~")
+        if k != "resume":
+            keys.append(k)
+    return keys
+
+
+def resumed_config(saved: DictConfig, given: DictConfig, keys) -> tuple[DictConfig, dict]:
+    """``saved`` with the values of ``keys`` taken from ``given`` (the resume command's
+    composed configuration), and the recipe keys whose value changed ({key: [old, new]}).
+    A key outside :data:`RESUME_KEYS` raises :class:`ConfigError`."""
+    bad = [k for k in keys if k not in RESUME_KEYS]
+    if bad:
+        raise ConfigError(f"resume keeps the run's configuration; {', '.join(bad)} cannot change on resume "
+                          f"(valid: {', '.join(RESUME_KEYS)})")
+    cfg = saved.copy()
+    changed = {}
+    for k in dict.fromkeys(["train.iterations", "train.save_every_min", *keys]):
+        new = OmegaConf.select(given, k)
+        old = OmegaConf.select(cfg, k)
+        OmegaConf.update(cfg, k, new, force_add=True)
+        if k in RECIPE_KEYS and old != new:
+            changed[k] = [old, new]
+    return cfg, changed
+
+
+def apply_learning_rate(alg, lr: float) -> None:
+    """Set a loaded PPO's Adam step (its optimizer state carries the saved one)."""
+    alg.learning_rate = float(lr)
+    for group in alg.optimizer.param_groups:
+        group["lr"] = float(lr)
+
+
+def write_config(run_dir: str, cfg: DictConfig) -> None:
+    """The run's ``.hydra/config.yaml`` replaced atomically by ``cfg``."""
+    path = os.path.join(run_dir, ".hydra", "config.yaml")
+    tmp = path + ".tmp"
+    OmegaConf.save(cfg, tmp)
+    os.replace(tmp, path)
