@@ -44,7 +44,8 @@ def parse_args(argv=None):
     p.add_argument("--frame", choices=("pelvis", "heading"), default=None,
                    help="task-space frame for --policy zero (default: conf/action/task.yaml's)")
     p.add_argument("--override", action="append", default=[],
-                   help="further training-config override for --policy zero (repeatable), e.g. env.max_tilt_deg=30")
+                   help="further training-config override (repeatable), e.g. env.max_tilt_deg=30 or, for a "
+                        "trained policy, env.init_joint_vel=reference")
     p.add_argument("--episodes", type=int, default=40, help="episodes (simulations run in parallel)")
     p.add_argument("--tilt", type=float, default=30.0, help="tilt (deg) counted as 'tilted'")
     p.add_argument("--seed", type=int, default=123)
@@ -71,7 +72,9 @@ def build(a):
             run = open_run(a.policy)
         except CheckpointError as exc:
             raise AnalysisError(f"--policy: {exc}") from None
-        cfg = run.config_copy()
+        from omegaconf import OmegaConf
+
+        cfg = OmegaConf.merge(run.config_copy(), OmegaConf.from_dotlist(a.override))
         label = f"{os.path.basename(run.run_dir)}_it{run.iteration}"
     cfg.env.num_envs, cfg.env.workers = int(a.episodes), None
     try:

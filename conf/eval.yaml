@@ -15,6 +15,7 @@ seed: 0
 rate: policy        # policy: one row per 40 Hz policy step | control: one row per 2 kHz tick
 phase: null         # initial gait phase in [0, 1); null = random per episode
 init_noise: true    # random initial base velocity (env.init_base_vel_std); false = the reference's
+init_joint_vel: null  # initial joint velocities: null = as the run was trained (env.init_joint_vel); reference | zero
 stochastic: false   # sample the Gaussian policy instead of using its mean (tanh of the MLP)
 tag: null           # eval directory name under <run>/eval/; null = it<iteration>_<policy>_<sim>_<time>
 workers: 1          # threads stepping the simulations (one per episode); null = all cores

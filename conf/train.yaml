@@ -18,6 +18,9 @@ env:
   speed_range: [0.0, 2.0]
   fall_height: 0.6     # terminate when the base is below this (m)
   max_tilt_deg: null   # also terminate when the pelvis tilts more than this (deg); null = the paper's height-only rule
+  # initial joint velocities: reference = the reference's motion (the stance foot starts at rest);
+  # zero = joints at rest, every foot moving with the pelvis (slides at the base speed). Paper: silent.
+  init_joint_vel: reference
   init_base_vel_std: [0.1, 0.05, 0.05, 0.1, 0.1, 0.1]  # disturbance on the reference base velocity (vx vy vz wx wy wz)
 
 train:

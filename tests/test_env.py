@@ -188,3 +188,52 @@ def test_compiled_observation_is_the_estimated_state(standing):
         expect = np.concatenate([[env.loop.speed[e]], d.qvel[0:6], d.qpos[3:7], est.motor_pos, est.motor_vel,
                                  est.passive_pos, est.passive_vel, est.foot_pos.ravel(), [np.sin(ph), np.cos(ph)]])
         np.testing.assert_allclose(obs[e], expect, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("mode", ["reference", "zero"])
+def test_initial_states_start_the_stance_foot_at_rest_only_with_reference_joint_velocities(robot, mode):
+    """Physics of the initial state: with the reference's joint velocities the foot on
+    the ground is (nearly) at rest and the loops stay closed to first order (Jc v = 0);
+    with joints at rest that foot moves with the pelvis at the base speed."""
+    from tsloco.config import compose, reference_table
+    from tsloco.dynamics.mujoco_backend import loop_equalities, loop_residual
+    from tsloco.env.init_state import InitialStates
+    from tsloco.robot.state import RobotIndex
+
+    table = reference_table(compose("train"))
+    init = InitialStates(robot, table, [0.0] * 6, joint_vel=mode)
+    idx, d = RobotIndex.from_model(robot), mujoco.MjData(robot)
+    rng, J = np.random.default_rng(0), np.zeros((3, robot.nv))
+    checked = 0
+    for speed in (0.0, 1.0, 2.0):
+        for phase in np.linspace(0.0, 1.0, 8, endpoint=False):
+            q, v = init.sample(speed, phase, rng)
+            d.qpos[:], d.qvel[:] = q, v
+            mujoco.mj_forward(robot, d)
+            _, Jc = loop_residual(robot, d, loop_equalities(robot))
+            assert np.abs(Jc @ v).max() < 1e-6
+            phi = table.evaluate(speed, phase)[PHI]  # the feet in full stance, on the ground
+            stance = [s for k, s in enumerate(idx.foot_site) if phi[k] == 1.0 and d.site_xpos[s, 2] < 1e-3]
+            checked += len(stance)
+            for s in stance:
+                mujoco.mj_jacSite(robot, d, J, None, s)
+                foot = np.linalg.norm(J @ v)
+                if mode == "reference":
+                    assert foot < 0.15, (speed, phase, foot)
+                else:
+                    assert abs(foot - np.linalg.norm(v[:3])) < 0.2 * max(speed, 0.1) + 0.02, (speed, phase, foot)
+    assert checked >= 20
+
+
+def test_runs_saved_before_init_joint_vel_keep_joints_at_rest():
+    from omegaconf import OmegaConf
+
+    from tsloco.config import compose, env_config
+
+    cfg = compose("train")
+    assert env_config(cfg).init_joint_vel == "reference"
+    old = OmegaConf.create(OmegaConf.to_container(cfg, resolve=True))
+    del old.env["init_joint_vel"]
+    assert env_config(old).init_joint_vel == "zero"
+    with pytest.raises(ValueError, match="unknown env.init_joint_vel 'random'; valid: reference, zero"):
+        EnvConfig(init_joint_vel="random")

@@ -60,6 +60,7 @@ def test_same_seed_gives_identical_first_iteration(tmp_path):
     (["log.rerun_rollout_every=-1"], "log.rerun_rollout_every must be >= 0"),
     (["action.frame=world"], "unknown task-space frame 'world'; valid: heading, pelvis"),
     (["env.max_tilt_deg=0"], "env.max_tilt_deg must be in (0, 180] or null"),
+    (["env.init_joint_vel=random"], "unknown env.init_joint_vel 'random'; valid: reference, zero"),
 ])
 def test_bad_configuration_fails_before_any_run_directory(tmp_path, args, message):
     r = _train([*TINY, *args, f"hydra.run.dir={tmp_path / 'run'}"], tmp_path, check=False)

@@ -72,6 +72,7 @@ def _plain(node):
 
 def env_config(cfg) -> EnvConfig:
     e = dict(_plain(cfg.env))
+    e.setdefault("init_joint_vel", "zero")  # runs saved before the option were trained with joints at rest
     e["action_scale"] = _plain(cfg.action.scale)
     e["task_frame"] = cfg.action.get("frame", "heading")
     return EnvConfig(**e)

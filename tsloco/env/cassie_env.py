@@ -26,7 +26,7 @@ from tsloco.sim.actuator import ActuatorConfig
 from tsloco.control.gains import Gains
 from tsloco.defaults import conf_values
 from tsloco.sim import tick_sums
-from tsloco.env.init_state import InitialStates
+from tsloco.env.init_state import INIT_JOINT_VEL, InitialStates
 from tsloco.env.rewards import TERMS, RewardConfig, reward_terms, total_reward
 from tsloco.sim.batch import ACTIONS, BatchLoop
 from tsloco.env.observation import OBS_DIM, OBS_LAYOUT, observe
@@ -64,6 +64,7 @@ class EnvConfig:
     fall_height: float = _train_env("fall_height")
     init_base_vel_std: tuple = _train_env("init_base_vel_std")
     max_tilt_deg: float | None = _train_env("max_tilt_deg")  # also end on pelvis tilt (deviation; paper: height)
+    init_joint_vel: str = _train_env("init_joint_vel")  # reference | zero (env/init_state.py)
     action_scale: list = field(default_factory=lambda: [1.0] * ACT_DIM)
     task_frame: str = "heading"  # frame of the task-space controller and its residuals (action.frame)
 
@@ -86,6 +87,8 @@ class EnvConfig:
         if self.max_tilt_deg is not None and not 0.0 < float(self.max_tilt_deg) <= 180.0:
             raise ValueError(f"env.max_tilt_deg must be in (0, 180] or null, got {self.max_tilt_deg}")
         check_frame(self.task_frame)
+        if self.init_joint_vel not in INIT_JOINT_VEL:
+            raise ValueError(f"unknown env.init_joint_vel {self.init_joint_vel!r}; valid: {', '.join(INIT_JOINT_VEL)}")
 
 
 class CassieVecEnv(VecEnv):
@@ -105,7 +108,7 @@ class CassieVecEnv(VecEnv):
                               frame=self.cfg.task_frame)
         self.reference = reference
         self.init = InitialStates(self.loop.m, reference, self.cfg.init_base_vel_std,
-                                  on_floor=self.loop.variant.name == "floor")
+                                  on_floor=self.loop.variant.name == "floor", joint_vel=self.cfg.init_joint_vel)
         self.rng = np.random.default_rng(seed)
         self.episode_length_buf = torch.zeros(self.num_envs, dtype=torch.long)
         self.prev_action = np.zeros((self.num_envs, ACT_DIM))

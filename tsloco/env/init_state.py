@@ -4,8 +4,18 @@ phase and the base velocities are randomized each episode).
 At a commanded speed v and phase: the motors at the reference joint angles
 q_ref(v, phase) (the library's IK), the loop coordinates solved from the loop
 closures (springs at rest), the pelvis level and heading forward, lowered so the
-lower sole touches the floor, and the base velocity the reference's (ẋ_ref, 0, ż_ref)
-plus a random disturbance.
+lower sole touches the floor, and the base velocity the reference's plus a random
+disturbance.
+
+Joint velocities (``env.init_joint_vel``; the paper is silent):
+
+* ``reference``: the motors move as the reference does, q̇_ref = ∂q_ref/∂phase / T
+  (central difference over the phase), the loop joints follow from the closures'
+  velocity constraint, and the base has the reference's (ẋ, ẏ, ż). The stance foot
+  then starts at rest on the ground (|v| ≲ 0.1 m/s at every speed).
+* ``zero``: joints at rest and no lateral base velocity, so every foot starts moving
+  with the pelvis: at 2 m/s the stance foot slides at 2 m/s. Runs saved before this
+  option existed were trained this way.
 """
 
 from __future__ import annotations
@@ -14,13 +24,20 @@ import mujoco
 import numpy as np
 
 from tsloco.dynamics.core import Partition
-from tsloco.dynamics.mujoco_backend import close_loops_mujoco
+from tsloco.dynamics.linalg import dependent_map
+from tsloco.dynamics.mujoco_backend import close_loops_mujoco, loop_equalities, loop_residual
+from tsloco.references.library import SLICES
 from tsloco.references.table import BASE_VX, BASE_VZ, Q_MOTOR, RefTable
 from tsloco.robot.state import RobotIndex
 
+BASE_VY = SLICES["base_vy"].start
+INIT_JOINT_VEL = ("reference", "zero")
+PHASE_STEP = 1e-3  # of a period, for the central difference of q_ref
+
 
 class InitialStates:
-    def __init__(self, m: mujoco.MjModel, reference: RefTable, base_vel_std, on_floor: bool = True):
+    def __init__(self, m: mujoco.MjModel, reference: RefTable, base_vel_std, on_floor: bool = True,
+                 joint_vel: str = "reference"):
         self.m, self.ref = m, reference
         self.d = mujoco.MjData(m)
         self.idx = RobotIndex.from_model(m)
@@ -28,8 +45,12 @@ class InitialStates:
         self.vel_std = np.asarray(base_vel_std, float)
         if self.vel_std.shape != (6,) or np.any(self.vel_std < 0):
             raise ValueError("env.init_base_vel_std must be 6 non-negative numbers (vx vy vz wx wy wz)")
-        self.on_floor = on_floor
+        if joint_vel not in INIT_JOINT_VEL:
+            raise ValueError(f"unknown env.init_joint_vel {joint_vel!r}; valid: {', '.join(INIT_JOINT_VEL)}")
+        self.on_floor, self.joint_vel = on_floor, joint_vel
         self.q_home = m.key_qpos[0].copy()
+        self.loops = loop_equalities(m)
+        self.known = np.setdiff1d(np.arange(m.nv), self.part.dep)
 
     def sample(self, speed: float, phase: float, rng: np.random.Generator):
         """(qpos, qvel) for an episode starting at ``phase`` with command ``speed``."""
@@ -37,13 +58,32 @@ class InitialStates:
         q = self.q_home.copy()
         q[self.idx.motor_qpos] = row[Q_MOTOR]
         q = close_loops_mujoco(self.m, q, self.part.dep, tol=1e-10, data=self.d)
+        v = np.zeros(self.m.nv)
+        if self.joint_vel == "reference":
+            v[self.idx.motor_dof] = self._motor_velocity(speed, phase)
+            self._fill_loop_velocity(q, v)
         if self.on_floor:
             d = self.d
             d.qpos[:] = q
             mujoco.mj_kinematics(self.m, d)
             q[2] -= d.site_xpos[self.idx.foot_site, 2].min()
-        v = np.zeros(self.m.nv)
-        if self.on_floor:
-            v[:6] = [row[BASE_VX], 0.0, row[BASE_VZ], 0.0, 0.0, 0.0]
+            vy = row[BASE_VY] if self.joint_vel == "reference" else 0.0
+            v[:6] = [row[BASE_VX], vy, row[BASE_VZ], 0.0, 0.0, 0.0]
             v[:6] += self.vel_std * rng.standard_normal(6)
         return q, v
+
+    def _motor_velocity(self, speed: float, phase: float) -> np.ndarray:
+        h = PHASE_STEP
+        after = self.ref.evaluate(speed, (phase + h) % 1.0)[Q_MOTOR]
+        before = self.ref.evaluate(speed, (phase - h) % 1.0)[Q_MOTOR]
+        return (after - before) / (2.0 * h * self.ref.period(speed))
+
+    def _fill_loop_velocity(self, q: np.ndarray, v: np.ndarray) -> None:
+        """The loop-dependent dofs of ``v`` from Jc v = 0 (springs and the rest as given)."""
+        d = self.d
+        d.qpos[:] = q
+        mujoco.mj_kinematics(self.m, d)
+        mujoco.mj_comPos(self.m, d)
+        _, Jc = loop_residual(self.m, d, self.loops)
+        dep = self.part.dep
+        v[dep] = dependent_map(np.ascontiguousarray(Jc[:, dep]), np.ascontiguousarray(Jc[:, self.known])) @ v[self.known]

@@ -3,7 +3,7 @@
 See :mod:`tsloco.eval` for what is written. For a checkpoint, the training run's
 ``.hydra/config.yaml`` supplies action space, gains, reward, reference library and
 ``env`` settings; the evaluation's own ``sim``, ``seed``, ``workers``, ``speeds`` /
-``seconds`` / ``episodes`` and ``init_noise`` replace the corresponding entries. With
+``seconds`` / ``episodes``, ``init_noise`` and ``init_joint_vel`` replace the corresponding entries. With
 ``policy=zero`` and no checkpoint, ``conf/eval.yaml``'s groups (the training
 defaults plus any overrides such as ``reference=standing``) are used.
 """
@@ -130,6 +130,8 @@ def run_config(cfg, run: Run | None = None):
     base.env.episode_steps = steps
     if not cfg.init_noise:
         base.env.init_base_vel_std = [0.0] * 6
+    if cfg.get("init_joint_vel") is not None:
+        base.env.init_joint_vel = cfg.init_joint_vel
     try:
         validate(base)
     except ConfigError as exc:
@@ -201,7 +203,7 @@ def evaluate(cfg: DictConfig, out_dir: str, run: Run | None = None):
         warnings.warn(change, stacklevel=2)
     opts = {k: OmegaConf.to_container(cfg[k], resolve=True) if isinstance(cfg[k], DictConfig) else cfg[k]
             for k in ("checkpoint", "policy", "speeds", "seconds", "episodes", "seed", "rate", "phase",
-                      "init_noise", "stochastic", "tag", "workers")}
+                      "init_noise", "init_joint_vel", "stochastic", "tag", "workers")}
     opts["speeds"] = [float(v) for v in cfg.speeds]
     opts["sim"] = str(cfg.sim.name)
     doc = {"eval": opts, "checkpoint": info["checkpoint"], "run_dir": info["run_dir"],

@@ -2,8 +2,8 @@
 
 A resumed run keeps the configuration its checkpoints were trained with. Only the keys
 in :data:`RESUME_KEYS` can change on resume: the length of training, resources, logging,
-and the Adam step (``ppo.learning_rate``, ``ppo.schedule``) for a decaying or lowered
-step late in training. Any other override is refused with the list of valid ones. A
+the Adam step (``ppo.learning_rate``, ``ppo.schedule``) for a lowered step late in
+training, and two curriculum keys (``env.init_joint_vel``, ``env.max_tilt_deg``). Any other override is refused with the list of valid ones. A
 change is written back to the run's ``.hydra/config.yaml`` (the run's current recipe,
 so a later plain resume keeps it) and recorded in ``manifest.json`` under ``resumes``;
 ``metrics.csv`` has the learning rate of every iteration.
@@ -18,9 +18,10 @@ from omegaconf import DictConfig, OmegaConf
 from tsloco.config import ConfigError
 
 RESUME_KEYS = ("train.iterations", "train.save_every_min", "train.save_interval", "train.torch_threads",
-               "env.workers", "ppo.learning_rate", "ppo.schedule",
+               "env.workers", "ppo.learning_rate", "ppo.schedule", "env.init_joint_vel", "env.max_tilt_deg",
                "log.rerun_rollout_every", "log.rerun_rollout_speed", "log.rerun_hz")
-RECIPE_KEYS = ("ppo.learning_rate", "ppo.schedule")  # changes to the learning itself: recorded
+# changes to the learning itself (a step-size schedule, a curriculum): recorded
+RECIPE_KEYS = ("ppo.learning_rate", "ppo.schedule", "env.init_joint_vel", "env.max_tilt_deg")
 
 
 def override_keys(overrides) -> list[str]:
