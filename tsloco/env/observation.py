@@ -63,7 +63,6 @@ def observe(loop: BatchLoop, out: np.ndarray | None = None) -> np.ndarray:
     """(N, OBS_DIM) observations of all of ``loop``'s simulations at their current state."""
     out = np.empty((loop.n, OBS_DIM)) if out is None else out
     idx = loop.idx
-    _assemble(out, loop.sims.fields, loop.sims.dims, loop.speed, loop.phase, idx.motor_qpos.astype(np.int64),
-              idx.motor_dof.astype(np.int64), idx.passive_qpos.astype(np.int64),
-              idx.passive_dof.astype(np.int64), idx.foot_site.astype(np.int64), int(idx.pelvis_body))
+    _assemble(out, loop.sims.fields, loop.sims.dims, loop.speed, loop.phase, idx.motor_qpos, idx.motor_dof,
+              idx.passive_qpos, idx.passive_dof, idx.foot_site, int(idx.pelvis_body))
     return out

@@ -106,6 +106,11 @@ def task_frame_velocity(R: np.ndarray, v_rel: np.ndarray, dp: np.ndarray, w_worl
     return R.T @ v_rel
 
 
+def _ids(values) -> np.ndarray:
+    """Model indices as int64, the type the compiled kernels take (MuJoCo's are int32)."""
+    return np.array(values, dtype=np.int64)
+
+
 @dataclass(frozen=True)
 class RobotIndex:
     """qpos / dof / actuator indices by name, resolved from a compiled model.
@@ -138,26 +143,26 @@ class RobotIndex:
         motors = [f"{s}-{j}" for s in SIDES for j in MOTOR_JOINTS]
         passive = [f"{s}-{j}" for s in SIDES for j in PASSIVE_JOINTS]
         springs = [f"{s}-{j}" for s in SIDES for j in SPRING_JOINTS]
-        actuator_id = np.array([m.actuator(n).id for n in motors])
+        actuator_id = _ids([m.actuator(n).id for n in motors])
         if not all(m.actuator_trnid[a, 0] == jnt(n).id for a, n in zip(actuator_id, motors)):
             raise ValueError("actuator transmission does not match the motor joint names")
         gear = m.actuator_gear[actuator_id, 0].copy()
         ctrl_max = np.abs(m.actuator_ctrlrange[actuator_id]).max(axis=1)
         rpm = m.actuator_user[actuator_id, 0].copy()  # Menagerie: max no-load motor RPM
         return cls(
-            motor_qpos=np.array([jnt(n).qposadr[0] for n in motors]),
-            motor_dof=np.array([jnt(n).dofadr[0] for n in motors]),
-            passive_qpos=np.array([jnt(n).qposadr[0] for n in passive]),
-            passive_dof=np.array([jnt(n).dofadr[0] for n in passive]),
-            spring_dof=np.array([jnt(n).dofadr[0] for n in springs]),
+            motor_qpos=_ids([jnt(n).qposadr[0] for n in motors]),
+            motor_dof=_ids([jnt(n).dofadr[0] for n in motors]),
+            passive_qpos=_ids([jnt(n).qposadr[0] for n in passive]),
+            passive_dof=_ids([jnt(n).dofadr[0] for n in passive]),
+            spring_dof=_ids([jnt(n).dofadr[0] for n in springs]),
             actuator=actuator_id,
             gear=gear,
             torque_limit=gear * ctrl_max,
             max_speed=rpm * 2.0 * np.pi / 60.0 / gear,
-            foot_site=np.array([m.site(n).id for n in FOOT_SITES]),
-            foot_body=np.array([m.body(f"{s}-foot").id for s in SIDES]),
+            foot_site=_ids([m.site(n).id for n in FOOT_SITES]),
+            foot_body=_ids([m.body(f"{s}-foot").id for s in SIDES]),
             pelvis_body=m.body(PELVIS).id,
-            grf_sensor_adr=np.array([m.sensor_adr[m.sensor(f"{s}-foot-grf").id] for s in SIDES]),
+            grf_sensor_adr=_ids([m.sensor_adr[m.sensor(f"{s}-foot-grf").id] for s in SIDES]),
             motor_names=tuple(motors),
         )
 
