@@ -16,7 +16,8 @@ TINY = ["env.num_envs=2", "env.workers=1", "ppo.samples_per_iteration=40", "ppo.
 def library(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("policies")
     run = tmp / "run"
-    r = subprocess.run([sys.executable, "-m", "tsloco.train", *TINY, "action=task", f"hydra.run.dir={run}"],
+    r = subprocess.run([sys.executable, "-m", "tsloco.train", *TINY, "action=task", "train.save_interval=1",
+                        f"hydra.run.dir={run}"],
                        cwd=tmp, capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr[-3000:]
     root = tmp / "lib"
@@ -34,6 +35,22 @@ def test_ship_copies_the_run_files_and_lists_the_policy(library):
     env = {**os.environ, "TSLOCO_POLICY_DIR": str(root)}
     r = subprocess.run([sys.executable, "-m", "tsloco.policies", "list"], capture_output=True, text=True, env=env)
     assert "pretrained:tiny  iteration 2, 80 samples" in r.stdout
+
+
+def test_ship_a_named_checkpoint_with_metrics_up_to_it(library, tmp_path):
+    root, run = library[0].parent / "lib_early", library[1]
+    env = {**os.environ, "TSLOCO_POLICY_DIR": str(root)}
+    r = subprocess.run([sys.executable, "-m", "tsloco.policies", "ship", str(run / "checkpoints" / "model_1.pt"),
+                        "--name", "early"], capture_output=True, text=True, env=env, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert (root / "early" / "checkpoints" / "latest.pt").read_bytes() == (run / "checkpoints" / "model_1.pt").read_bytes()
+    assert (root / "early" / "metrics.csv").read_text().strip().splitlines()[1:] == \
+        (run / "metrics.csv").read_text().strip().splitlines()[1:2]
+    r = subprocess.run([sys.executable, "-m", "tsloco.policies", "list"], capture_output=True, text=True, env=env)
+    assert "pretrained:early  iteration 1, 40 samples" in r.stdout
+    r = subprocess.run([sys.executable, "-m", "tsloco.policies", "ship", str(run / "checkpoints" / "model_9.pt"),
+                        "--name", "none"], capture_output=True, text=True, env=env, timeout=120)
+    assert r.returncode != 0 and "Traceback" not in r.stderr and not (root / "none").exists()
 
 
 def test_pretrained_name_in_eval_export_and_analysis(library, tmp_path, monkeypatch):

@@ -9,7 +9,9 @@ Outputs for a shipped policy (evaluations, exports) go to
 ``outputs/pretrained/<name>/`` instead of into the installed package.
 
 ``python -m tsloco.policies list`` shows what is shipped; ``python -m tsloco.policies
-ship <run> --name task`` copies a training run's latest checkpoint and files in.
+ship <run> --name task`` copies a training run's latest checkpoint and files in
+(``ship <run>/checkpoints/model_<it>.pt`` ships that checkpoint, with metrics.csv up
+to its iteration).
 """
 
 from __future__ import annotations
@@ -62,23 +64,31 @@ def output_dir(run_dir: str) -> str:
     return run_dir
 
 
-def ship(run_dir: str, name: str, root: str | None = None) -> str:
-    """Copy a run's latest checkpoint, resolved config, manifest and metrics into the policy library."""
-    from tsloco.runs import load_checkpoint
+def ship(path: str, name: str, root: str | None = None) -> str:
+    """Copy a run's checkpoint (its latest, or the ``.pt`` named), resolved config, manifest
+    and metrics into the policy library; metrics.csv is cut back to the checkpoint's iteration."""
+    from tsloco.runs import CheckpointError, load_checkpoint, resolve
+    from tsloco.training.run_files import MetricsCSV
 
-    missing = [f for f in FILES if not os.path.isfile(os.path.join(run_dir, f))]
-    if missing:
+    try:
+        run_dir, ckpt_path = resolve(path)
+    except CheckpointError as exc:
+        raise PolicyNotFound(str(exc)) from None
+    missing = [f for f in FILES[1:] if not os.path.isfile(os.path.join(run_dir, f))]
+    if missing or not os.path.isfile(ckpt_path):
+        missing += [] if os.path.isfile(ckpt_path) else [os.path.relpath(ckpt_path, run_dir)]
         raise PolicyNotFound(f"{run_dir} is not a complete training run (missing {', '.join(missing)})")
-    ckpt = load_checkpoint(os.path.join(run_dir, FILES[0]))
+    ckpt = load_checkpoint(ckpt_path)
     dest = os.path.join(root or policy_root(), name)
     tmp = dest + ".tmp"
     shutil.rmtree(tmp, ignore_errors=True)
     for f in FILES:
         os.makedirs(os.path.dirname(os.path.join(tmp, f)), exist_ok=True)
-        shutil.copy2(os.path.join(run_dir, f), os.path.join(tmp, f))
+        shutil.copy2(ckpt_path if f == FILES[0] else os.path.join(run_dir, f), os.path.join(tmp, f))
+    MetricsCSV(os.path.join(tmp, "metrics.csv")).truncate(int(ckpt.get("iter", 0)))
     with open(os.path.join(tmp, "manifest.json")) as f:
         man = json.load(f)
-    man["shipped"] = {"from": os.path.abspath(run_dir), "iteration": int(ckpt.get("iter", 0)),
+    man["shipped"] = {"from": os.path.abspath(ckpt_path), "iteration": int(ckpt.get("iter", 0)),
                       "samples": int((ckpt.get("infos") or {}).get("samples", 0))}
     with open(os.path.join(tmp, "manifest.json"), "w") as f:
         json.dump(man, f, indent=2)
@@ -91,8 +101,8 @@ def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(prog="python -m tsloco.policies", description=__doc__.split("\n\n")[0])
     sub = ap.add_subparsers(dest="cmd", required=True)
     sub.add_parser("list", help="the shipped policies")
-    sp = sub.add_parser("ship", help="copy a training run's latest checkpoint into the policy library")
-    sp.add_argument("run", help="training run directory")
+    sp = sub.add_parser("ship", help="copy a training run's checkpoint into the policy library")
+    sp.add_argument("run", help="training run directory (its latest checkpoint) or a checkpoint .pt of one")
     sp.add_argument("--name", required=True, help="policy name, e.g. task or joint")
     a = ap.parse_args(argv)
     try:
