@@ -60,6 +60,7 @@ def test_same_seed_gives_identical_first_iteration(tmp_path):
     (["log.rerun_rollout_every=-1"], "log.rerun_rollout_every must be >= 0"),
     (["action.frame=world"], "unknown task-space frame 'world'; valid: heading, pelvis"),
     (["env.max_tilt_deg=0"], "env.max_tilt_deg must be in (0, 180] or null"),
+    (["ppo.learning_rate_steps=[[100,1e-3],[50,1e-4]]"], "ppo.learning_rate_steps must be [[samples, rate], ...]"),
     (["env.init_joint_vel=random"], "unknown env.init_joint_vel 'random'; valid: reference, zero"),
 ])
 def test_bad_configuration_fails_before_any_run_directory(tmp_path, args, message):
@@ -81,6 +82,14 @@ def test_resume_continues_the_iteration_count(tmp_path):
     assert ck["iter"] == 3 and os.path.isfile(run / "checkpoints" / "model_3.pt")
     r = _train(["resume=/nonexistent/run"], tmp_path, check=False)
     assert r.returncode != 0 and "does not exist" in r.stderr
+
+
+def test_learning_rate_steps_switch_the_adam_step_by_samples(tmp_path):
+    run = tmp_path / "run"
+    _train([*TINY, "train.iterations=3", "ppo.learning_rate_steps=[[40,2e-4]]", f"hydra.run.dir={run}"], tmp_path)
+    assert [float(r["learning_rate"]) for r in _rows(run)] == [1e-4, 2e-4, 2e-4]
+    ck = torch.load(run / "checkpoints" / "latest.pt", weights_only=False)
+    assert ck["optimizer_state_dict"]["param_groups"][0]["lr"] == 2e-4
 
 
 def test_resume_may_lower_the_learning_rate_and_nothing_of_the_recipe_else(tmp_path):

@@ -115,10 +115,17 @@ def ppo_config(cfg, num_envs: int) -> dict:
             raise ConfigError(f"ppo.{key} must be > 0, got {p[key]}")
     if p["schedule"] not in ("fixed", "adaptive"):
         raise ConfigError(f"ppo.schedule must be fixed or adaptive, got {p['schedule']!r}")
+    steps_lr = [[float(n), float(lr)] for n, lr in (p.get("learning_rate_steps") or [])]
+    if any(lr <= 0 for _, lr in steps_lr) or any(b[0] <= a[0] for a, b in zip(steps_lr, steps_lr[1:])):
+        raise ConfigError(f"ppo.learning_rate_steps must be [[samples, rate], ...] with rates > 0 and "
+                          f"increasing samples, got {p.get('learning_rate_steps')}")
+    if steps_lr and p["schedule"] != "fixed":
+        raise ConfigError("ppo.learning_rate_steps needs ppo.schedule: fixed")
     model = {"class_name": "MLPModel", "hidden_dims": list(p["hidden_dims"]), "activation": p["activation"],
              "obs_normalization": bool(p["obs_normalization"])}
     return {
         "num_steps_per_env": steps,
+        "learning_rate_steps": steps_lr,  # tsloco's (TslocoRunner), not rsl-rl's
         "save_interval": int(cfg.train.save_interval),
         "obs_groups": {"actor": ["policy"], "critic": ["policy"]},
         "check_for_nan": True,

@@ -5,6 +5,8 @@ minibatch_size: 1024          # mini-batches = round(samples / 1024) = 5
 epochs: 8
 learning_rate: 1.0e-4         # Adam
 schedule: fixed               # rsl-rl's default 'adaptive' would move the rate off 1e-4
+learning_rate_steps: []       # [[samples, Adam step], ...]: that step from the first iteration starting with
+                              # at least that many samples collected (schedule: fixed); [] = constant
 desired_kl: 0.01              # only used by schedule: adaptive
 gamma: 0.99
 lam: 0.95                     # GAE lambda (not given by the paper; rsl-rl's default)

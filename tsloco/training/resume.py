@@ -18,10 +18,12 @@ from omegaconf import DictConfig, OmegaConf
 from tsloco.config import ConfigError
 
 RESUME_KEYS = ("train.iterations", "train.save_every_min", "train.save_interval", "train.torch_threads",
-               "env.workers", "ppo.learning_rate", "ppo.schedule", "env.init_joint_vel", "env.max_tilt_deg",
+               "env.workers", "ppo.learning_rate", "ppo.schedule", "ppo.learning_rate_steps", "env.init_joint_vel",
+               "env.max_tilt_deg",
                "log.rerun_rollout_every", "log.rerun_rollout_speed", "log.rerun_hz")
 # changes to the learning itself (a step-size schedule, a curriculum): recorded
-RECIPE_KEYS = ("ppo.learning_rate", "ppo.schedule", "env.init_joint_vel", "env.max_tilt_deg")
+RECIPE_KEYS = ("ppo.learning_rate", "ppo.schedule", "ppo.learning_rate_steps", "env.init_joint_vel",
+               "env.max_tilt_deg")
 
 
 def override_keys(overrides) -> list[str]:
@@ -53,13 +55,6 @@ def resumed_config(saved: DictConfig, given: DictConfig, keys) -> tuple[DictConf
         if k in RECIPE_KEYS and old != new:
             changed[k] = [old, new]
     return cfg, changed
-
-
-def apply_learning_rate(alg, lr: float) -> None:
-    """Set a loaded PPO's Adam step (its optimizer state carries the saved one)."""
-    alg.learning_rate = float(lr)
-    for group in alg.optimizer.param_groups:
-        group["lr"] = float(lr)
 
 
 def write_config(run_dir: str, cfg: DictConfig) -> None:

@@ -44,6 +44,23 @@ class TrainingInterrupted(Exception):
         super().__init__(f"{signal.Signals(signum).name}")
 
 
+def apply_learning_rate(alg, lr: float) -> None:
+    """Set a PPO's Adam step (a loaded optimizer state carries the saved one)."""
+    alg.learning_rate = float(lr)
+    for group in alg.optimizer.param_groups:
+        group["lr"] = float(lr)
+
+
+def scheduled_learning_rate(steps, samples: int) -> float | None:
+    """``ppo.learning_rate_steps``' rate for an iteration starting with ``samples``
+    collected (None before the first step: the configured rate stands)."""
+    lr = None
+    for at, rate in steps:
+        if samples >= at:
+            lr = rate
+    return lr
+
+
 class TslocoRunner(OnPolicyRunner):
     def __init__(self, env, train_cfg: dict, run_dir: str, device: str = "cpu", callbacks=(),
                  save_every_min: float = 10.0, purge_step: int | None = None):
@@ -58,6 +75,7 @@ class TslocoRunner(OnPolicyRunner):
         self.samples = 0
         self.wall_time = 0.0
         self.callbacks = list(callbacks)  # f(runner, row) after every iteration
+        self.learning_rate_steps = list(train_cfg.get("learning_rate_steps") or [])
 
     # --- checkpoints ------------------------------------------------------------------
     def state(self) -> dict:
@@ -165,6 +183,9 @@ class TslocoRunner(OnPolicyRunner):
                     collect = time.time() - t0
                     alg.compute_returns(obs)
                 t1 = time.time()
+                lr = scheduled_learning_rate(self.learning_rate_steps, self.samples)
+                if lr is not None and lr != alg.learning_rate:
+                    apply_learning_rate(alg, lr)
                 loss = alg.update()
                 learn = time.time() - t1
                 self.current_learning_iteration = it + 1

@@ -13,9 +13,9 @@ from omegaconf import DictConfig
 
 from tsloco.config import build
 from tsloco.runs import open_resume
-from tsloco.training.resume import apply_learning_rate, override_keys, resumed_config, write_config
+from tsloco.training.resume import override_keys, resumed_config, write_config
 from tsloco.training.run_files import MetricsCSV, write_manifest
-from tsloco.training.runner import TrainingInterrupted, TslocoRunner
+from tsloco.training.runner import TrainingInterrupted, TslocoRunner, apply_learning_rate
 from tsloco.viz.training import from_config as rerun_recorder  # train.rrd
 
 
