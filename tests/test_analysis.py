@@ -14,7 +14,7 @@ import pytest
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
-from analysis import grf, learning_curves, noise_coverage, reproduce, speed_tracking  # noqa: E402
+from analysis import grf, learning_curves, noise_coverage, reproduce, speed_tracking, walking_bar  # noqa: E402
 from analysis.common import find_runs  # noqa: E402
 
 TINY = ["env.num_envs=2", "env.workers=1", "ppo.samples_per_iteration=40", "ppo.minibatch_size=20",
@@ -273,3 +273,28 @@ def test_episode_ends_leg_geoms_and_bad_policy(capsys):
     with pytest.raises(SystemExit):
         episode_ends.main(["--policy", "/nonexistent/run"])
     assert "error: --policy: checkpoint /nonexistent/run does not exist" in capsys.readouterr().err
+
+
+def test_walking_bar_over_checkpoints(trained, tmp_path, capsys):
+    from tsloco.eval.api import run_eval
+    from tsloco.eval.walking import walking_report
+
+    task = find_runs([str(trained)])[0]
+    args = [task, "--every", "1", "--speeds", "0.5", "1.0", "--seconds", "2.5", "--episodes", "1",
+            "--out", str(tmp_path / "wb")]
+    res = walking_bar.main(args)
+    name = os.path.basename(task)
+    table = pd.read_csv(tmp_path / "wb" / f"{name}.csv")
+    metrics = pd.read_csv(os.path.join(task, "metrics.csv"))
+    assert list(table.iteration) == [2] and list(table.samples) == [int(metrics.samples.iloc[-1])]
+    df, _ = run_eval(os.path.join(task, "checkpoints", "model_2.pt"), speeds=(0.5, 1.0), seconds=2.5,
+                     out_dir=str(tmp_path / "ev"), rerun=False)
+    direct = walking_report(df)
+    assert bool(table.walks.iloc[0]) == direct["walks"] and int(table.falls.iloc[0]) == direct["falls"]
+    assert table.max_tilt_deg.iloc[0] == pytest.approx(direct["max_tilt_deg"])
+    assert res[name]["evaluated"] == 1 and os.path.isfile(tmp_path / "wb" / f"{name}.png")
+    walking_bar.main(args)  # again: nothing new to evaluate, the table is unchanged
+    assert pd.read_csv(tmp_path / "wb" / f"{name}.csv").equals(table)
+    with pytest.raises(SystemExit):
+        walking_bar.main([str(tmp_path), "--out", str(tmp_path / "x")])
+    assert "error:" in capsys.readouterr().err

@@ -1,0 +1,189 @@
+"""Samples to walk: the walking bar over a training run's checkpoints (issue 13's measure).
+
+For every ``checkpoints/model_<it>.pt`` of each run (every ``--every`` iterations, from
+``--start``) and its ``latest.pt``, the evaluation of the walking bar
+(:mod:`tsloco.eval.walking`: ``python -m tsloco.eval checkpoint=<ckpt>
+'speeds=[0.0,0.5,1.0,1.5,2.0]' seconds=10 episodes=4``, no recording). Checkpoints
+already in the run's table are not evaluated again, so the script can be re-run while
+a training goes on.
+
+Outputs per run, in ``--out`` (default ``outputs/figures/walking_bar``):
+``<run>.csv`` (one row per checkpoint: iteration, samples, walks, falls, the worst
+speed error and tilt, and per commanded speed its error and tilt) and ``<run>.png``
+(falls, speed error and tilt against samples, with the bar's limits). The report
+gives the first checkpoint that walks and whether every later one does too.
+
+    python analysis/walking_bar.py runs/task_fast_step_s0 --every 50
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import sys
+import tempfile
+
+import numpy as np
+import pandas as pd
+
+if __package__ in (None, ""):
+    sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+from analysis.common import AnalysisError, cli, find_runs, out_dir, save_figure, write_json  # noqa: E402
+
+SPEEDS = (0.0, 0.5, 1.0, 1.5, 2.0)
+
+
+def parse_args(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("runs", nargs="+", help="training run directories (or pretrained:<name>)")
+    p.add_argument("--every", type=int, default=50, help="evaluate model_<it>.pt with it a multiple of this")
+    p.add_argument("--start", type=int, default=0, help="first iteration to evaluate")
+    p.add_argument("--speeds", type=float, nargs="+", default=list(SPEEDS))
+    p.add_argument("--seconds", type=float, default=10.0)
+    p.add_argument("--episodes", type=int, default=4, help="episodes per speed")
+    p.add_argument("--skip-latest", action="store_true",
+                   help="leave latest.pt out (a training still running: it changes every few iterations)")
+    p.add_argument("--out", default=None)
+    a = p.parse_args(argv)
+    if a.every < 1 or a.episodes < 1 or a.seconds <= 0:
+        p.error("need --every >= 1, --episodes >= 1 and --seconds > 0")
+    return a
+
+
+def checkpoints(run: str, every: int, start: int, latest: bool = True) -> list[str]:
+    """``model_<it>.pt`` files of ``run`` at multiples of ``every`` from ``start``, then ``latest.pt``."""
+    from tsloco.runs import checkpoint_iteration
+
+    folder = os.path.join(run, "checkpoints")
+    if not os.path.isdir(folder):
+        raise AnalysisError(f"{run} has no checkpoints/ folder")
+    models = sorted((f for f in os.listdir(folder) if checkpoint_iteration(f) >= max(start, 0)
+                     and checkpoint_iteration(f) % every == 0), key=checkpoint_iteration)
+    paths = [os.path.join(folder, f) for f in models]
+    if latest and os.path.isfile(os.path.join(folder, "latest.pt")):
+        paths.append(os.path.join(folder, "latest.pt"))
+    return paths
+
+
+def bar_row(ckpt: str, a) -> dict:
+    """One checkpoint's walking bar as a flat row."""
+    from tsloco.eval.api import EvalError, run_eval
+    from tsloco.eval.walking import walking_report
+    from tsloco.runs import CheckpointError, load_checkpoint
+
+    try:
+        state = load_checkpoint(ckpt)
+    except CheckpointError as exc:
+        raise AnalysisError(str(exc)) from None
+    tmp = tempfile.mkdtemp(prefix="walking_bar_")
+    try:
+        df, _ = run_eval(ckpt, speeds=a.speeds, seconds=a.seconds, episodes=a.episodes, out_dir=tmp,
+                         rerun=False, overrides=["log.progress=false"])
+    except EvalError as exc:
+        raise AnalysisError(f"{ckpt}: {exc}") from None
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    rep = walking_report(df)
+    errs = [s["speed_error"] for s in rep["by_speed"].values()]
+    row = {"checkpoint": os.path.basename(ckpt), "iteration": int(state.get("iter", 0)),
+           "samples": int((state.get("infos") or {}).get("samples", 0)), "walks": rep["walks"],
+           "falls": rep["falls"], "episodes": rep["episodes"],
+           "max_speed_error": float(np.nanmax(errs)) if not all(np.isnan(errs)) else np.nan,
+           "max_tilt_deg": rep["max_tilt_deg"]}
+    for v, s in rep["by_speed"].items():
+        row[f"speed_error_{v}"] = s["speed_error"]
+        row[f"max_tilt_{v}"] = s["max_tilt_deg"]
+        row[f"falls_{v}"] = s["falls"]
+    return row
+
+
+def sweep(run: str, a, folder: str) -> pd.DataFrame:
+    from tqdm import tqdm
+
+    name = os.path.basename(os.path.abspath(run))
+    path = os.path.join(folder, f"{name}.csv")
+    old = pd.read_csv(path) if os.path.isfile(path) else pd.DataFrame(columns=["checkpoint", "iteration"])
+    done = set(old["iteration"].astype(int)) if len(old) else set()
+    rows = [r for r in old.to_dict("records")]
+    from tsloco.runs import load_checkpoint
+
+    todo = []
+    for c in checkpoints(run, a.every, a.start, latest=not a.skip_latest):
+        it = int(load_checkpoint(c).get("iter", 0))
+        if it not in done and it >= a.start:
+            todo.append(c)
+            done.add(it)
+    for c in tqdm(todo, desc=f"walking bar {name}", unit="ckpt"):
+        rows.append(bar_row(c, a))
+        table = pd.DataFrame(rows).sort_values("iteration").drop_duplicates("iteration", keep="last")
+        table.to_csv(path, index=False)  # after every checkpoint: a killed sweep keeps its rows
+    table = pd.DataFrame(rows)
+    if not len(table):
+        raise AnalysisError(f"{run}: no checkpoint at a multiple of --every {a.every} from --start {a.start}")
+    table = table.sort_values("iteration").drop_duplicates("iteration", keep="last").reset_index(drop=True)
+    table.to_csv(path, index=False)
+    _plot(table, name, folder)
+    return table
+
+
+def first_walking(table: pd.DataFrame) -> dict:
+    """The first walking checkpoint and whether the bar holds at every later one."""
+    w = table["walks"].astype(bool).to_numpy()
+    if not w.any():
+        return {"first_iteration": None, "first_samples": None, "holds_after": False,
+                "walking": 0, "evaluated": int(len(w))}
+    i = int(np.argmax(w))
+    return {"first_iteration": int(table["iteration"].iloc[i]), "first_samples": int(table["samples"].iloc[i]),
+            "holds_after": bool(w[i:].all()), "walking": int(w.sum()), "evaluated": int(len(w))}
+
+
+def _plot(table: pd.DataFrame, name: str, folder: str) -> None:
+    import matplotlib.pyplot as plt
+
+    x = table["samples"] / 1e6
+    fig, ax = plt.subplots(1, 3, figsize=(14, 3.8))
+    for k, (col, lim, label) in enumerate((("falls", 1, "falls of the episodes"),
+                                           ("max_speed_error", 0.15, "worst |v − cmd| over speeds (m/s)"),
+                                           ("max_tilt_deg", 15.0, "max pelvis tilt (deg)"))):
+        ax[k].plot(x, table[col], "o-", ms=3)
+        ax[k].axhline(lim, color="k", ls="--", lw=0.8)
+        w = table["walks"].astype(bool)
+        ax[k].plot(x[w], table[col][w], "*", color="tab:green", ms=10, label="walks")
+        ax[k].set_xlabel("samples (M)")
+        ax[k].set_ylabel(label)
+        ax[k].grid(alpha=0.3)
+    ax[0].legend()
+    fig.suptitle(f"{name}: walking bar per checkpoint (dashed: limit; ★ all three criteria met)")
+    fig.tight_layout()
+    save_figure(fig, os.path.join(folder, f"{name}.png"))
+
+
+def run(a) -> dict:
+    folder = out_dir(a.out, "walking_bar")
+    res = {}
+    for r in find_runs(a.runs):
+        table = sweep(r, a, folder)
+        res[os.path.basename(os.path.abspath(r))] = {**first_walking(table), "table": os.path.join(
+            folder, f"{os.path.basename(os.path.abspath(r))}.csv")}
+    write_json(res, os.path.join(folder, "walking_bar.json"))
+    return res
+
+
+def report(res: dict) -> None:
+    for name, r in res.items():
+        if r["first_iteration"] is None:
+            print(f"{name}: no evaluated checkpoint walks ({r['evaluated']} evaluated) -> {r['table']}")
+        else:
+            print(f"{name}: walks first at iteration {r['first_iteration']} ({r['first_samples']:,} samples); "
+                  f"{r['walking']} of {r['evaluated']} evaluated checkpoints walk, "
+                  f"{'every' if r['holds_after'] else 'not every'} later one -> {r['table']}")
+
+
+def main(argv=None):
+    return cli(parse_args, run, report, argv)
+
+
+if __name__ == "__main__":
+    main()
