@@ -6,11 +6,13 @@
    episode return of that space — from one shared 2 kHz speed sweep;
 4. exploration-noise coverage (``noise_coverage.py``; no policy involved).
 
-Without run directories, ``--quick`` first trains short runs itself (``python -m
+Without run directories it uses the policies shipped with the package
+(``pretrained:task``, ``pretrained:joint``); ``--quick`` instead first trains short runs itself (``python -m
 tsloco.train`` as a multirun over both spaces and ``--seeds`` seeds into
 ``<out>/runs``) and uses small budgets everywhere: a smoke test of the whole
 pipeline, not a reproduction (the paper's curves need ~10^4 iterations).
 
+    python analysis/reproduce.py                                      # the shipped policies
     python analysis/reproduce.py outputs/multirun/<sweep>             # trained runs
     python analysis/reproduce.py --quick --out /tmp/repro             # trains tiny runs itself
 """
@@ -112,7 +114,8 @@ def summary_md(lc: dict, st: dict, gr: dict, nc: dict, a, out: str) -> str:
 def parse_args(argv=None):
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("runs", nargs="*", help="training run or sweep directories (none: needs --quick)")
+    p.add_argument("runs", nargs="*", help="training run or sweep directories (none: the shipped policies "
+                   "pretrained:task and pretrained:joint, or --quick)")
     p.add_argument("--quick", action="store_true", help="train tiny runs first and use small budgets")
     p.add_argument("--task", default=None, help="task-space run for speed tracking / GRF (default: best)")
     p.add_argument("--joint", default=None, help="joint-space run for speed tracking / GRF (default: best)")
@@ -136,7 +139,13 @@ def parse_args(argv=None):
         if getattr(a, k) is None:
             setattr(a, k, v)
     if not a.runs and not a.quick:
-        p.error("give training run directories, or --quick to train tiny runs first")
+        from tsloco.policies import PREFIX, available
+
+        shipped = [f"{PREFIX}{n}" for n in SPACES if n in available()]
+        if len(shipped) < len(SPACES):
+            p.error("no shipped policies pretrained:task and pretrained:joint here: give training run "
+                    "directories, or --quick to train tiny runs first")
+        a.runs = shipped
     for k in ("iterations", "seeds", "num_envs", "samples_per_iteration", "noise_samples"):
         if getattr(a, k) is not None and getattr(a, k) < 1:
             p.error(f"--{k.replace('_', '-')} must be >= 1")

@@ -231,7 +231,7 @@ def test_speed_tracking_and_grf_on_trained_runs(trained, tmp_path, capsys):
     assert "is a joint-space run" in capsys.readouterr().err
 
 
-def test_reproduce_on_trained_runs(trained, tmp_path, capsys):
+def test_reproduce_on_trained_runs(trained, tmp_path, capsys, monkeypatch):
     res = reproduce.main([str(trained), "--noise-samples", "50", "--workers", "1", *SWEEP,
                           "--out", str(tmp_path / "rep")])
     md = (tmp_path / "rep" / "summary.md").read_text()
@@ -241,9 +241,17 @@ def test_reproduce_on_trained_runs(trained, tmp_path, capsys):
               "noise_coverage/noise_coverage.png"):
         assert os.path.isfile(tmp_path / "rep" / f)
     assert res["learning_curves"]["spaces"]["task"]["iterations"] == 2
+    monkeypatch.setenv("TSLOCO_POLICY_DIR", str(tmp_path / "no_policies"))
     with pytest.raises(SystemExit):
         reproduce.main([])
     assert "--quick" in capsys.readouterr().err
+    from tsloco.policies import ship  # with both spaces shipped, no arguments means the shipped policies
+
+    task, joint = find_runs([str(trained)])
+    ship(task, "task", root=str(tmp_path / "lib"))
+    ship(joint, "joint", root=str(tmp_path / "lib"))
+    monkeypatch.setenv("TSLOCO_POLICY_DIR", str(tmp_path / "lib"))
+    assert reproduce.parse_args([]).runs == ["pretrained:task", "pretrained:joint"]
 
 
 # --- episode ends ----------------------------------------------------------------------------
