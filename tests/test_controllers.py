@@ -15,7 +15,7 @@ from tsloco.dynamics import MujocoDynamics, PinocchioDynamics
 from tsloco.control.laws import ControlGains, controller_torque
 from tsloco.dynamics.mujoco_compiled import LegLayout, MjArrays, leg_task_dynamics_from_data
 from tsloco.sim.batch import BatchLoop
-from tsloco.references.table import F_REF, N_CHANNELS, PHI, Q_MOTOR, X_REF, RefTable
+from tsloco.references.table import F_REF, N_CHANNELS, PHI, Q_MOTOR, X_REF, XD_REF, RefTable
 from tsloco.robot.state import RobotIndex, heading_rotation, read_state
 from tsloco.sim.single import CassieSim
 
@@ -122,12 +122,13 @@ def test_commanded_stance_force_appears_at_the_contacts(F_cmd):
         assert np.linalg.norm(delta[k] - F_cmd) <= 0.10 * np.linalg.norm(F_cmd)
 
 
-@pytest.mark.parametrize("frame", ["heading", "pelvis"])
-def test_backends_and_compiled_loop_give_the_same_torques(robot, rng, frame):
+@pytest.mark.parametrize("frame, w", [("heading", 0.0), ("pelvis", 0.0), ("pelvis", 1.0)])
+def test_backends_and_compiled_loop_give_the_same_torques(robot, rng, frame, w):
     idx = RobotIndex.from_model(robot)
     layout = LegLayout.from_model(robot, frame)
     pin_dyn = PinocchioDynamics(robot)
-    ctl, g = TaskSpaceController(), Gains()
+    g = Gains(xd_ref_swing=[w])
+    ctl = TaskSpaceController(g)
     M = np.zeros((robot.nv, robot.nv))
     for _ in range(10):
         q, v = random_state(robot, rng, rod_spin=False)
@@ -139,10 +140,11 @@ def test_backends_and_compiled_loop_give_the_same_torques(robot, rng, frame):
         F = rng.normal(scale=100.0, size=(2, 3))
         phi = rng.uniform(0, 1, 2)
         theta = g.theta_ref() + rng.normal(scale=0.1, size=4)
-        t_mj = ctl.torque(MujocoDynamics(robot, d).compute(frame=frame), est, x_tgt, F, phi, theta)
-        t_pin = ctl.torque(pin_dyn.compute(est, frame=frame), est, x_tgt, F, phi, theta)
+        xd_ref = rng.normal(scale=1.0, size=(2, 3))
+        t_mj = ctl.torque(MujocoDynamics(robot, d).compute(frame=frame), est, x_tgt, F, phi, theta, xd_ref)
+        t_pin = ctl.torque(pin_dyn.compute(est, frame=frame), est, x_tgt, F, phi, theta, xd_ref)
         ref = np.zeros(N_CHANNELS)
-        ref[F_REF], ref[PHI] = F.ravel(), phi
+        ref[F_REF], ref[PHI], ref[XD_REF] = F.ravel(), phi, xd_ref.ravel()
         residual = np.r_[(x_tgt - 0.0).ravel(), theta - g.theta_ref()]
         mujoco.mj_fullM(robot, d, M)
         t_kernel, _, _ = controller_torque(True, est.motor_pos, est.motor_vel, ref, residual,
@@ -225,3 +227,34 @@ def test_gains_are_validated():
 def test_unknown_action_space_lists_choices():
     with pytest.raises(ValueError, match="task, joint"):
         BatchLoop(1, "torque")
+
+
+def test_swing_damping_toward_the_reference_velocity_tracks_a_moving_target():
+    """Hung robot, both feet in swing following x_ref(t) = x0 + A sin(ωt) forward with
+    ẋ_ref = Aω cos(ωt). Swing is ẍ = K_P (x_ref − x) + K_D (w ẋ_ref − ẋ) (Λ makes the leg
+    a unit mass), so the error e = x_ref − x has |E/X_ref| = |−ω² + jω K_D (1 − w)| /
+    |K_P − ω² + jω K_D| (linear theory, an independent computation): damping toward
+    ẋ_ref (``gains.xd_ref_swing`` = 1) removes the K_D term's share of the lag."""
+    A, omega, seconds = 0.08, 2 * np.pi * 1.5, 2.0
+    g = Gains()
+    kp, kd = g.kp_swing[0], g.kd_swing[0]
+    for w in (0.0, 1.0):
+        sim = CassieSim("hung", ActuatorConfig(delay_ticks=0, speed_limit=False))
+        dyn, ctl = MujocoDynamics(sim.m, sim.d), TaskSpaceController(Gains(xd_ref_swing=[w]))
+        mujoco.mj_forward(sim.m, sim.d)
+        x0 = dyn.compute().x.copy()
+        err = []
+        for t in range(int(seconds / sim.m.opt.timestep)):
+            s = t * sim.m.opt.timestep
+            x_ref, xd_ref = x0.copy(), np.zeros((2, 3))
+            x_ref[:, 0] += A * np.sin(omega * s)
+            xd_ref[:, 0] = A * omega * np.cos(omega * s)
+            r = dyn.compute()
+            if s > 0.5:
+                err.append(x_ref[:, 0] - r.x[:, 0])
+            sim.step(ctl.torque(r, sim.state(), x_ref, np.zeros((2, 3)), np.zeros(2), xd_ref=xd_ref))
+            mujoco.mj_forward(sim.m, sim.d)
+        rms = float(np.sqrt(np.mean(np.square(err))))
+        theory = A * abs(-omega ** 2 + 1j * omega * kd * (1 - w)) / abs(kp - omega ** 2 + 1j * omega * kd) / np.sqrt(2)
+        print(f"w = {w}: forward tracking error rms {rms * 1e3:.1f} mm, linear theory {theory * 1e3:.1f} mm")
+        assert rms == pytest.approx(theory, rel=0.1)

@@ -3,6 +3,7 @@
 # Task-space axes: forward, lateral, vertical of the heading frame.
 kp_swing: [300.0, 150.0, 400.0]    # s^-2   (scaled by Lambda: acceleration gains)
 kd_swing: [10.0, 3.0, 10.0]        # s^-1
+xd_ref_swing: 0.0                  # swing damping K_D (w xd_ref - xd): paper 0 ("K_D (0 - xd)"); 1 = toward the reference velocity
 kp_stance: [300.0, 150.0, 400.0]   # N/m
 kd_stance: [10.0, 3.0, 10.0]       # N s/m
 kp_orient: [100.0, 50.0]           # N m/rad     {hip yaw, foot pitch}

@@ -47,7 +47,8 @@ class Gains:
     ``kp_orient``/``kd_orient``: joint PD on {hip yaw, foot pitch} (N·m/rad, N·m·s/rad),
     around ``orient_neutral`` (rad: hip yaw 0, foot at the standing pose's angle);
     ``kp_joint``/``kd_joint``: the joint-space baseline per leg {hip roll, hip yaw,
-    hip pitch, knee, foot} (Xie et al. 2019).
+    hip pitch, knee, foot} (Xie et al. 2019); ``xd_ref_swing``: weight w of the
+    reference foot velocity in the swing damping K_D (w ẋ_ref − ẋ) (paper: 0).
     """
 
     kp_swing: np.ndarray = _paper("kp_swing")
@@ -59,9 +60,10 @@ class Gains:
     orient_neutral: np.ndarray = _paper("orient_neutral")
     kp_joint: np.ndarray = _paper("kp_joint")
     kd_joint: np.ndarray = _paper("kd_joint")
+    xd_ref_swing: np.ndarray = field(default_factory=lambda: [conf_values(PAPER).get("xd_ref_swing", 0.0)])
 
     _SIZES = {"kp_swing": 3, "kd_swing": 3, "kp_stance": 3, "kd_stance": 3, "kp_orient": 2,
-              "kd_orient": 2, "orient_neutral": 2, "kp_joint": 5, "kd_joint": 5}
+              "kd_orient": 2, "orient_neutral": 2, "kp_joint": 5, "kd_joint": 5, "xd_ref_swing": 1}
 
     def __post_init__(self):
         for f in fields(self):
@@ -81,7 +83,7 @@ class Gains:
         unknown = set(cfg) - set(cls._SIZES)
         if unknown:
             raise GainError(f"unknown gains {sorted(unknown)}; valid: {', '.join(cls._SIZES)}")
-        return cls(**{k: list(v) for k, v in cfg.items()})
+        return cls(**{k: list(v) if hasattr(v, "__len__") else [v] for k, v in cfg.items()})
 
     @property
     def kp_joint10(self) -> np.ndarray:

@@ -8,7 +8,9 @@ run the very same code.
 Per leg, in the task-space frame (``action.frame``: pelvis or heading; conventions.md
 "Forces and signs"):
 
-* swing:  ẍ_des = K_P^sw (x_tgt − x) − K_D^sw ẋ;  f_sw = Λ ẍ_des + Λ J M⁻¹ G
+* swing:  ẍ_des = K_P^sw (x_tgt − x) + K_D^sw (w ẋ_ref − ẋ);  f_sw = Λ ẍ_des + Λ J M⁻¹ G
+  (w = ``gains.xd_ref_swing``: 0 is the paper's "K_D (0 − ẋ)"; 1 damps toward the
+  reference's foot velocity instead of toward rest)
 * stance: f_st = K_P^st (x_tgt − x) − K_D^st ẋ − F_ref   (F_ref a GRF; τ = Jᵀ f makes
   the foot push the ground with f, so the ground pushes back with −f = F_ref)
 * τ_ID = Jᵀ (φ f_st + (1 − φ) f_sw)  (linear in f, so equal to φ τ_st + (1 − φ) τ_sw)
@@ -23,7 +25,7 @@ import numpy as np
 from numba import njit
 
 from tsloco.dynamics.mujoco_compiled import leg_task_dynamics
-from tsloco.references.table import F_REF, PHI, Q_MOTOR, X_REF
+from tsloco.references.table import F_REF, PHI, Q_MOTOR, X_REF, XD_REF
 from tsloco.robot.state import FOOT, HIP_YAW, TASK_MOTORS
 
 
@@ -41,27 +43,29 @@ class ControlGains(NamedTuple):
     kp_joint: np.ndarray
     kd_joint: np.ndarray
     theta_neutral: np.ndarray
+    xd_ref_swing: np.ndarray  # (1,) weight w of ẋ_ref in the swing damping
 
     @classmethod
     def from_gains(cls, g) -> "ControlGains":
         """From a :class:`tsloco.control.gains.Gains`."""
         f = lambda a: np.ascontiguousarray(a, float)  # noqa: E731
         return cls(f(g.kp_swing), f(g.kd_swing), f(g.kp_stance), f(g.kd_stance), f(g.kp_orient),
-                   f(g.kd_orient), f(g.kp_joint10), f(g.kd_joint10), f(g.theta_ref()))
+                   f(g.kd_orient), f(g.kp_joint10), f(g.kd_joint10), f(g.theta_ref()), f(g.xd_ref_swing))
 
 
 @njit(cache=True)
-def task_space_torque(J, Lam, grav, x, xd, x_tgt, F_ref, phi, kp_sw, kd_sw, kp_st, kd_st):
+def task_space_torque(J, Lam, grav, x, xd, x_tgt, F_ref, phi, kp_sw, kd_sw, kp_st, kd_st, xd_ref, w):
     """τ_ID (10,) for both legs from per-leg J (2, 3, 3) on the task joints
     (hip roll, hip pitch, knee: ``TASK_MOTORS``), Λ (2, 3, 3), gravity term (2, 3),
-    feet x, ẋ, targets and F_ref (2, 3) and φ (2,). Hip yaw and foot get 0 here.
+    feet x, ẋ, targets, F_ref and ẋ_ref (2, 3), φ (2,) and the weight w of ẋ_ref in
+    the swing damping. Hip yaw and foot get 0 here.
     """
     tau = np.zeros(10)
     a, f = np.empty(3), np.empty(3)  # plain loops: no BLAS call for 3 × 3 (its overhead dominates)
     for k in range(2):
         for r in range(3):
             e = x_tgt[k, r] - x[k, r]
-            a[r] = kp_sw[r] * e - kd_sw[r] * xd[k, r]  # ẍ_des
+            a[r] = kp_sw[r] * e + kd_sw[r] * (w * xd_ref[k, r] - xd[k, r])  # ẍ_des
             f[r] = kp_st[r] * e - kd_st[r] * xd[k, r] - F_ref[k, r]  # f_st
         for r in range(3):
             f_sw = Lam[k, r, 0] * a[0] + Lam[k, r, 1] * a[1] + Lam[k, r, 2] * a[2] + grav[k, r]
@@ -105,7 +109,8 @@ def controller_torque(task, q, qd, ref, residual, data, lay, gains):
         x_tgt = (ref[X_REF] + residual[0:6]).reshape(2, 3)
         F_ref = ref[F_REF].copy().reshape(2, 3)
         tau = task_space_torque(J, Lam, grav, x, xd, x_tgt, F_ref, ref[PHI].copy(), gains.kp_swing,
-                                gains.kd_swing, gains.kp_stance, gains.kd_stance)
+                                gains.kd_swing, gains.kp_stance, gains.kd_stance,
+                                ref[XD_REF].copy().reshape(2, 3), gains.xd_ref_swing[0])
         tau += orientation_torque(q, qd, gains.theta_neutral + residual[6:10], gains.kp_orient,
                                   gains.kd_orient)
         return tau, x, x_tgt

@@ -27,13 +27,17 @@ class TaskSpaceController:
         self.gains = gains or Gains()
 
     def torque(self, dyn: ReducedDynamics, est: EstimatedState, x_target, F_ref, phi,
-               theta_target=None) -> np.ndarray:
+               theta_target=None, xd_ref=None) -> np.ndarray:
+        """``xd_ref`` (2, 3): the reference foot velocities, used with weight
+        ``gains.xd_ref_swing`` in the swing damping (None: zero)."""
         g = self.gains
         J = np.stack([dyn.leg_jacobian(k) for k in range(2)])
         theta = g.theta_ref() if theta_target is None else np.asarray(theta_target, float)
         tau = task_space_torque(J, dyn.Lambda, dyn.gravity_x, dyn.x, dyn.xd,
                                 np.asarray(x_target, float), np.asarray(F_ref, float),
-                                np.asarray(phi, float), g.kp_swing, g.kd_swing, g.kp_stance, g.kd_stance)
+                                np.asarray(phi, float), g.kp_swing, g.kd_swing, g.kp_stance, g.kd_stance,
+                                np.zeros((2, 3)) if xd_ref is None else np.asarray(xd_ref, float),
+                                float(g.xd_ref_swing[0]))
         return tau + orientation_torque(est.motor_pos, est.motor_vel, theta, g.kp_orient, g.kd_orient)
 
 

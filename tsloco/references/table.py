@@ -20,6 +20,7 @@ import numpy as np
 from tsloco.references.library import N_CHANNELS, SLICES, interpolate
 
 X_REF, F_REF, PHI, Q_MOTOR = SLICES["x_ref"], SLICES["F_ref_bw"], SLICES["phi"], SLICES["q_motor"]
+XD_REF = SLICES["xd_ref"]
 BASE_Z, BASE_VX, BASE_VZ = SLICES["base_z"].start, SLICES["base_vx"].start, SLICES["base_vz"].start
 
 

@@ -3,7 +3,8 @@
 A resumed run keeps the configuration its checkpoints were trained with. Only the keys
 in :data:`RESUME_KEYS` can change on resume: the length of training, resources, logging,
 the Adam step (``ppo.learning_rate``, ``ppo.schedule``) for a lowered step late in
-training, and two curriculum keys (``env.init_joint_vel``, ``env.max_tilt_deg``). Any other override is refused with the list of valid ones. A
+training, and three curriculum keys (``env.init_joint_vel``, ``env.max_tilt_deg``,
+``gains.xd_ref_swing``). Any other override is refused with the list of valid ones. A
 change is written back to the run's ``.hydra/config.yaml`` (the run's current recipe,
 so a later plain resume keeps it) and recorded in ``manifest.json`` under ``resumes``;
 ``metrics.csv`` has the learning rate of every iteration.
@@ -19,11 +20,11 @@ from tsloco.config import ConfigError
 
 RESUME_KEYS = ("train.iterations", "train.save_every_min", "train.save_interval", "train.torch_threads",
                "env.workers", "ppo.learning_rate", "ppo.schedule", "ppo.learning_rate_steps", "env.init_joint_vel",
-               "env.max_tilt_deg",
+               "env.max_tilt_deg", "gains.xd_ref_swing",
                "log.rerun_rollout_every", "log.rerun_rollout_speed", "log.rerun_hz")
 # changes to the learning itself (a step-size schedule, a curriculum): recorded
 RECIPE_KEYS = ("ppo.learning_rate", "ppo.schedule", "ppo.learning_rate_steps", "env.init_joint_vel",
-               "env.max_tilt_deg")
+               "env.max_tilt_deg", "gains.xd_ref_swing")
 
 
 def override_keys(overrides) -> list[str]:
