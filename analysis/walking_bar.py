@@ -40,6 +40,7 @@ def parse_args(argv=None):
     p.add_argument("runs", nargs="+", help="training run directories (or pretrained:<name>)")
     p.add_argument("--every", type=int, default=50, help="evaluate model_<it>.pt with it a multiple of this")
     p.add_argument("--start", type=int, default=0, help="first iteration to evaluate")
+    p.add_argument("--stop", type=int, default=None, help="last iteration to evaluate (default: all)")
     p.add_argument("--speeds", type=float, nargs="+", default=list(SPEEDS))
     p.add_argument("--seconds", type=float, default=10.0)
     p.add_argument("--episodes", type=int, default=4, help="episodes per speed")
@@ -52,15 +53,16 @@ def parse_args(argv=None):
     return a
 
 
-def checkpoints(run: str, every: int, start: int, latest: bool = True) -> list[str]:
-    """``model_<it>.pt`` files of ``run`` at multiples of ``every`` from ``start``, then ``latest.pt``."""
+def checkpoints(run: str, every: int, start: int, latest: bool = True, stop: int | None = None) -> list[str]:
+    """``model_<it>.pt`` files of ``run`` at multiples of ``every`` from ``start`` to ``stop``, then ``latest.pt``."""
     from tsloco.runs import checkpoint_iteration
 
     folder = os.path.join(run, "checkpoints")
     if not os.path.isdir(folder):
         raise AnalysisError(f"{run} has no checkpoints/ folder")
     models = sorted((f for f in os.listdir(folder) if checkpoint_iteration(f) >= max(start, 0)
-                     and checkpoint_iteration(f) % every == 0), key=checkpoint_iteration)
+                     and checkpoint_iteration(f) % every == 0
+                     and (stop is None or checkpoint_iteration(f) <= stop)), key=checkpoint_iteration)
     paths = [os.path.join(folder, f) for f in models]
     if latest and os.path.isfile(os.path.join(folder, "latest.pt")):
         paths.append(os.path.join(folder, "latest.pt"))
@@ -110,9 +112,9 @@ def sweep(run: str, a, folder: str) -> pd.DataFrame:
     from tsloco.runs import load_checkpoint
 
     todo = []
-    for c in checkpoints(run, a.every, a.start, latest=not a.skip_latest):
+    for c in checkpoints(run, a.every, a.start, latest=not a.skip_latest, stop=a.stop):
         it = int(load_checkpoint(c).get("iter", 0))
-        if it not in done and it >= a.start:
+        if it not in done and it >= a.start and (a.stop is None or it <= a.stop):
             todo.append(c)
             done.add(it)
     for c in tqdm(todo, desc=f"walking bar {name}", unit="ckpt"):
