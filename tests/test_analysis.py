@@ -306,3 +306,6 @@ def test_walking_bar_over_checkpoints(trained, tmp_path, capsys):
     with pytest.raises(SystemExit):
         walking_bar.main([str(tmp_path), "--out", str(tmp_path / "x")])
     assert "error:" in capsys.readouterr().err
+    with pytest.raises(SystemExit):  # --stop before the only checkpoint: nothing to evaluate
+        walking_bar.main([task, "--every", "1", "--stop", "1", "--out", str(tmp_path / "y")])
+    assert "no checkpoint" in capsys.readouterr().err
