@@ -41,10 +41,12 @@ def fail(exc: Exception) -> None:
 
 def cli(parse_args, run, report, argv=None):
     """Every script's ``main``: parse, run, print the report; bad input exits with ``error: …``."""
+    from tsloco.robot.model import ModelNotFoundError
+
     a = parse_args(argv)
     try:
         res = run(a)
-    except AnalysisError as exc:
+    except (AnalysisError, ModelNotFoundError) as exc:  # bad input, or no Cassie model (offline)
         fail(exc)
     report(res)
     return res

@@ -309,3 +309,11 @@ def test_walking_bar_over_checkpoints(trained, tmp_path, capsys):
     with pytest.raises(SystemExit):  # --stop before the only checkpoint: nothing to evaluate
         walking_bar.main([task, "--every", "1", "--stop", "1", "--out", str(tmp_path / "y")])
     assert "no checkpoint" in capsys.readouterr().err
+
+
+def test_analysis_without_the_cassie_model_says_so(tmp_path):
+    r = subprocess.run([sys.executable, os.path.join(ROOT, "analysis", "episode_ends.py"), "--episodes", "1",
+                        "--out", str(tmp_path)], capture_output=True, text=True, timeout=300,
+                       env={**os.environ, "MENAGERIE_ROOT": str(tmp_path / "no_menagerie")})
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert "error: cannot load Cassie" in r.stderr
