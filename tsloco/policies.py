@@ -74,9 +74,9 @@ def ship(path: str, name: str, root: str | None = None) -> str:
         run_dir, ckpt_path = resolve(path)
     except CheckpointError as exc:
         raise PolicyNotFound(str(exc)) from None
-    missing = [f for f in FILES[1:] if not os.path.isfile(os.path.join(run_dir, f))]
-    if missing or not os.path.isfile(ckpt_path):
-        missing += [] if os.path.isfile(ckpt_path) else [os.path.relpath(ckpt_path, run_dir)]
+    files = [ckpt_path] + [os.path.join(run_dir, f) for f in FILES[1:]]
+    missing = [os.path.relpath(f, run_dir) for f in files if not os.path.isfile(f)]
+    if missing:
         raise PolicyNotFound(f"{run_dir} is not a complete training run (missing {', '.join(missing)})")
     ckpt = load_checkpoint(ckpt_path)
     dest = os.path.join(root or policy_root(), name)

@@ -60,7 +60,7 @@ class Gains:
     orient_neutral: np.ndarray = _paper("orient_neutral")
     kp_joint: np.ndarray = _paper("kp_joint")
     kd_joint: np.ndarray = _paper("kd_joint")
-    xd_ref_swing: np.ndarray = field(default_factory=lambda: [conf_values(PAPER).get("xd_ref_swing", 0.0)])
+    xd_ref_swing: np.ndarray = _paper("xd_ref_swing")
 
     _SIZES = {"kp_swing": 3, "kd_swing": 3, "kp_stance": 3, "kd_stance": 3, "kp_orient": 2,
               "kd_orient": 2, "orient_neutral": 2, "kp_joint": 5, "kd_joint": 5, "xd_ref_swing": 1}

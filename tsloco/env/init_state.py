@@ -23,8 +23,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from tsloco.dynamics.core import Partition
-from tsloco.dynamics.linalg import dependent_map
+from tsloco.dynamics.core import Partition, velocity_map
 from tsloco.dynamics.mujoco_backend import close_loops_mujoco, loop_equalities, loop_residual
 from tsloco.references.library import SLICES
 from tsloco.references.table import BASE_VX, BASE_VZ, Q_MOTOR, RefTable
@@ -58,14 +57,13 @@ class InitialStates:
         q = self.q_home.copy()
         q[self.idx.motor_qpos] = row[Q_MOTOR]
         q = close_loops_mujoco(self.m, q, self.part.dep, tol=1e-10, data=self.d)
-        v = np.zeros(self.m.nv)
+        d, v = self.d, np.zeros(self.m.nv)
+        d.qpos[:] = q
+        mujoco.mj_kinematics(self.m, d)  # at q: the loop Jacobian and the soles' heights
         if self.joint_vel == "reference":
             v[self.idx.motor_dof] = self._motor_velocity(speed, phase)
-            self._fill_loop_velocity(q, v)
+            self._fill_loop_velocity(v)
         if self.on_floor:
-            d = self.d
-            d.qpos[:] = q
-            mujoco.mj_kinematics(self.m, d)
             q[2] -= d.site_xpos[self.idx.foot_site, 2].min()
             vy = row[BASE_VY] if self.joint_vel == "reference" else 0.0
             v[:6] = [row[BASE_VX], vy, row[BASE_VZ], 0.0, 0.0, 0.0]
@@ -78,12 +76,9 @@ class InitialStates:
         before = self.ref.evaluate(speed, (phase - h) % 1.0)[Q_MOTOR]
         return (after - before) / (2.0 * h * self.ref.period(speed))
 
-    def _fill_loop_velocity(self, q: np.ndarray, v: np.ndarray) -> None:
-        """The loop-dependent dofs of ``v`` from Jc v = 0 (springs and the rest as given)."""
-        d = self.d
-        d.qpos[:] = q
-        mujoco.mj_kinematics(self.m, d)
-        mujoco.mj_comPos(self.m, d)
-        _, Jc = loop_residual(self.m, d, self.loops)
-        dep = self.part.dep
-        v[dep] = dependent_map(np.ascontiguousarray(Jc[:, dep]), np.ascontiguousarray(Jc[:, self.known])) @ v[self.known]
+    def _fill_loop_velocity(self, v: np.ndarray) -> None:
+        """The loop-dependent dofs of ``v`` from Jc v = 0 (springs and the rest as given);
+        ``self.d`` holds the kinematics of the state."""
+        mujoco.mj_comPos(self.m, self.d)  # mj_jac needs cdof
+        _, Jc = loop_residual(self.m, self.d, self.loops)
+        v[:] = velocity_map(Jc, self.known, self.part.dep, self.m.nv) @ v[self.known]
