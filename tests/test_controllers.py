@@ -129,7 +129,6 @@ def test_backends_and_compiled_loop_give_the_same_torques(robot, rng, frame, w):
     pin_dyn = PinocchioDynamics(robot)
     g = Gains(xd_ref_swing=[w])
     ctl = TaskSpaceController(g)
-    M = np.zeros((robot.nv, robot.nv))
     for _ in range(10):
         q, v = random_state(robot, rng, rod_spin=False)
         d = mujoco.MjData(robot)
@@ -146,9 +145,8 @@ def test_backends_and_compiled_loop_give_the_same_torques(robot, rng, frame, w):
         ref = np.zeros(N_CHANNELS)
         ref[F_REF], ref[PHI], ref[XD_REF] = F.ravel(), phi, xd_ref.ravel()
         residual = np.r_[(x_tgt - 0.0).ravel(), theta - g.theta_ref()]
-        mujoco.mj_fullM(robot, d, M)
         t_kernel, _, _ = controller_torque(True, est.motor_pos, est.motor_vel, ref, residual,
-                                           MjArrays.of(d, M), layout, ControlGains.from_gains(g))
+                                           MjArrays.of(d), layout, ControlGains.from_gains(g))
         scale = np.abs(t_mj).max()
         assert np.abs(t_pin - t_mj).max() <= 1e-6 * scale
         assert np.abs(t_kernel - t_mj).max() <= 1e-9 * scale
@@ -171,11 +169,11 @@ def test_task_frame_feet_and_velocities_against_finite_differences(robot, rng, f
             mujoco.mj_integratePos(robot, d.qpos, v, t)
             d.qvel[:] = v
             mujoco.mj_forward(robot, d)
-            x.append(leg_task_dynamics_from_data(robot, d, layout)[3])
+            x.append(leg_task_dynamics_from_data(d, layout)[3])
             dp.append(d.site_xpos[idx.foot_site] - d.xpos[idx.pelvis_body])
         d.qpos[:], d.qvel[:] = q, v
         mujoco.mj_forward(robot, d)
-        _, _, _, x0, xd = leg_task_dynamics_from_data(robot, d, layout)
+        _, _, _, x0, xd = leg_task_dynamics_from_data(d, layout)
         R = d.xmat[idx.pelvis_body].reshape(3, 3) if frame == "pelvis" else heading_rotation(q[3:7])
         assert np.allclose(x0, (d.site_xpos[idx.foot_site] - d.xpos[idx.pelvis_body]) @ R, atol=1e-12)
         fd = (x[1] - x[0]) / (2 * h) if frame == "pelvis" else (dp[1] - dp[0]) / (2 * h) @ R

@@ -136,3 +136,44 @@ def test_lambda_is_the_leg_operational_inertia(robot, rng):
         # the gravity term realises J M⁻¹ G: with τ = Jᵀ g_x the foot does not accelerate
         qdd_g = np.linalg.solve(dyn.M_r[np.ix_(c, c)], J.T @ dyn.gravity_x[k] - dyn.G_r[c])
         np.testing.assert_allclose(J @ qdd_g, 0.0, atol=1e-9)
+
+
+def test_small_linear_algebra_against_numpy(rng):
+    """The loop's allocation-free Cholesky solve, 3 × 3 inverse, least-squares dependent map
+    and Λ = (J M⁻¹ Jᵀ)⁻¹, against numpy's LAPACK on random well-conditioned inputs."""
+    from tsloco.dynamics.linalg import dependent_map, inv3, leg_operational_space, spd_solve
+
+    for _ in range(20):
+        n = int(rng.integers(2, 9))
+        R = rng.normal(size=(n, n))
+        A, B = R @ R.T + n * np.eye(n), rng.normal(size=(n, 3))
+        np.testing.assert_allclose(spd_solve(A, B), np.linalg.solve(A, B), rtol=1e-10, atol=1e-12)
+        A3 = rng.normal(size=(3, 3)) + 3 * np.eye(3)
+        np.testing.assert_allclose(inv3(A3), np.linalg.inv(A3), rtol=1e-10, atol=1e-12)
+        Jc = rng.normal(size=(6, 8))  # 6 closure rows, 3 independent + 5 dependent dofs
+        X = np.linalg.lstsq(Jc[:, 3:], -Jc[:, :3], rcond=None)[0]
+        np.testing.assert_allclose(dependent_map(Jc[:, 3:], Jc[:, :3]), X, rtol=1e-9, atol=1e-12)
+        J, M3, G = rng.normal(size=(3, 3)) + 2 * np.eye(3), A[:3, :3] if n >= 3 else np.eye(3), rng.normal(size=3)
+        Lam, g = leg_operational_space(J, M3, G)
+        Lam_np = np.linalg.inv(J @ np.linalg.solve(M3, J.T))
+        np.testing.assert_allclose(Lam, Lam_np, rtol=1e-8, atol=1e-10)
+        np.testing.assert_allclose(g, Lam_np @ J @ np.linalg.solve(M3, G), rtol=1e-8, atol=1e-10)
+
+
+def test_kernel_reads_mujocos_mass_matrix_entries(robot, rng):
+    """The compiled loop reads the legs' mass-matrix entries straight from MuJoCo's sparse
+    ``mjData.M`` (no ``mj_fullM`` per tick): every entry it reads equals the dense matrix's,
+    and those it skips are zero there."""
+    from tsloco.dynamics.mujoco_compiled import LegLayout
+
+    lay = LegLayout.from_model(robot)
+    dofs = lay.leg_dofs[:, np.concatenate([lay.task_l, lay.dep_l])]
+    for _ in range(3):
+        q, v = random_state(robot, rng)
+        d, _ = _mj(robot, q, v)
+        full = np.zeros((robot.nv, robot.nv))
+        mujoco.mj_fullM(robot, d, full)
+        dense = full[dofs[:, :, None], dofs[:, None, :]]
+        read = np.where(lay.M_adr >= 0, d.M[np.maximum(lay.M_adr, 0)], 0.0)
+        np.testing.assert_array_equal(read, dense)
+        assert np.all(dense[lay.M_adr < 0] == 0.0)

@@ -4,8 +4,11 @@ For each controller (task space, joint PD) a 0.5 s standing trajectory (20 polic
 steps × 50 ticks, zero residuals, standing reference, Cassie on the floor and still
 up) is run by the compiled loop on one core; its applied per-tick controls are then
 replayed open loop by ``mujoco.rollout`` (MuJoCo's C loop) from the same initial
-state, so states and contacts match (the replay's final state is checked). Ratios
-are controlled ÷ bare policy steps/s on that same trajectory. The Pinocchio backend
+state, so states and contacts match (the replay's final state is checked). The two
+are timed alternately, ``--reps`` pairs; ``<action>_ratio`` is the median over pairs
+of bare ÷ controlled time on that same trajectory (robust to this machine's speed
+drifting between seconds), the steps/s figures the best of each. Task space runs in
+the pelvis frame, training's default ``action.frame``. The Pinocchio backend
 (the hardware path: Python per tick) and all-core throughput of the batched loop
 in the training configuration are reported too.
 
@@ -37,26 +40,29 @@ from tsloco.env.cassie_env import TICKS
 from tsloco.sim.batch import BatchLoop
 
 STEPS = 20  # policy steps of the benchmark trajectory (0.5 s)
+FRAME = "pelvis"  # the task-space frame training uses by default (action.frame)
 
 
-def _controlled(loop: BatchLoop, reps: int) -> tuple[float, np.ndarray, np.ndarray]:
-    """Policy steps/s of the loop (one env, fixed trajectory), its controls and final qpos."""
+def _trajectory(loop: BatchLoop) -> tuple[np.ndarray, np.ndarray]:
+    """The benchmark trajectory of the loop's one env: its applied controls and final qpos."""
     loop.reset(0)
     log = [loop.run(n_ticks=TICKS, log=True)["tau"][0] for _ in range(STEPS)]
-    final = loop.datas[0].qpos.copy()
-    ctrl = np.concatenate(log) / loop.idx.gear
-    best = np.inf
-    for _ in range(reps):
-        loop.reset(0)
-        t = time.perf_counter()
-        for _ in range(STEPS):
-            loop.run(n_ticks=TICKS)
-        best = min(best, time.perf_counter() - t)
+    return np.concatenate(log) / loop.idx.gear, loop.datas[0].qpos.copy()
+
+
+def _time_controlled(loop: BatchLoop, final: np.ndarray) -> float:
+    """Seconds for the trajectory by the compiled loop (one env)."""
+    loop.reset(0)
+    t = time.perf_counter()
+    for _ in range(STEPS):
+        loop.run(n_ticks=TICKS)
+    dt = time.perf_counter() - t
     np.testing.assert_allclose(loop.datas[0].qpos, final, atol=1e-9)  # deterministic
-    return STEPS / best, ctrl, final
+    return dt
 
 
-def _bare(loop: BatchLoop, ctrl: np.ndarray, final: np.ndarray, reps: int) -> float:
+def _bare_replay(loop: BatchLoop, ctrl: np.ndarray, final: np.ndarray):
+    """A function timing ``mujoco.rollout`` replaying the controls from the same state (s)."""
     m = loop.m
     d = mujoco.MjData(m)
     mujoco.mj_resetDataKeyframe(m, d, 0)
@@ -66,15 +72,28 @@ def _bare(loop: BatchLoop, ctrl: np.ndarray, final: np.ndarray, reps: int) -> fl
     mujoco.mj_getState(m, d, x0, spec)
     u = np.zeros((1, len(ctrl), m.nu))
     u[0][:, loop.idx.actuator] = ctrl
-    best = np.inf
-    for _ in range(reps):
+
+    def timed() -> float:
         t = time.perf_counter()
         state, _ = mujoco.rollout.rollout(m, d, x0[None], u)
-        best = min(best, time.perf_counter() - t)
-    qpos_end = state[0, -1, 1:1 + m.nq]  # FULLPHYSICS = [time, qpos, qvel, ...]
-    if np.max(np.abs(qpos_end - final)) > 1e-6:
-        raise RuntimeError("bare replay diverged from the controlled trajectory")
-    return STEPS / best
+        dt = time.perf_counter() - t
+        qpos_end = state[0, -1, 1:1 + m.nq]  # FULLPHYSICS = [time, qpos, qvel, ...]
+        if np.max(np.abs(qpos_end - final)) > 1e-6:
+            raise RuntimeError("bare replay diverged from the controlled trajectory")
+        return dt
+
+    return timed
+
+
+def _controlled_vs_bare(loop: BatchLoop, reps: int) -> dict:
+    """Controlled and bare timings of the same trajectory, alternating, ``reps`` pairs:
+    best policy steps/s of each, and the ratio as the median over pairs (this machine's
+    speed drifts by tens of percent between seconds; a pair shares the drift)."""
+    ctrl, final = _trajectory(loop)
+    bare = _bare_replay(loop, ctrl, final)
+    pairs = [(_time_controlled(loop, final), bare()) for _ in range(reps)]
+    return {"controlled": STEPS / min(p[0] for p in pairs), "bare": STEPS / min(p[1] for p in pairs),
+            "ratio": float(np.median([b / c for c, b in pairs])), "ctrl": ctrl}
 
 
 def _pinocchio(seconds_steps: int = 4) -> float:
@@ -113,15 +132,13 @@ def _python_loop_compiled_controller(steps: int = 10) -> float:
     m, d, idx, g = sim.m, sim.d, sim.idx, Gains()
     lay, gains = LegLayout.from_model(m), ControlGains.from_gains(g)
     row = RefTable.standing(m).evaluate(0.0, 0.0)
-    M = np.zeros((m.nv, m.nv))
-    data = MjArrays.of(d, M)
+    data = MjArrays.of(d)
     res = np.zeros(10)
     buf, head = np.zeros((sim.actuator.cfg.delay_ticks + 1, 10)), 0
 
     def tick():
         nonlocal head
         mujoco.mj_step1(m, d)
-        mujoco.mj_fullM(m, d, M)
         q, qd = d.qpos[idx.motor_qpos], d.qvel[idx.motor_dof]
         tau, _, _ = controller_torque(True, q, qd, row, res, data, lay, gains)
         applied, head = actuate(tau, qd, idx.torque_limit, idx.max_speed, buf, head, True)
@@ -154,15 +171,20 @@ def _python_loop_numpy(steps: int = 4) -> float:
     return steps / (time.perf_counter() - t)
 
 
-def _all_cores(action: str, n_envs: int, threads: int) -> float:
-    loop = BatchLoop(n_envs, action, threads=threads)
+def _all_cores(action: str, n_envs: int, threads: int, reps: int) -> float:
+    """Policy steps/s of ``n_envs`` standing envs on ``threads`` threads (best of ``reps``
+    runs of the benchmark trajectory's length)."""
+    loop = BatchLoop(n_envs, action, threads=threads, frame=FRAME)
     loop.run(n_ticks=TICKS)
-    for e in range(n_envs):
-        loop.reset(e)
-    t = time.perf_counter()
-    for _ in range(5):
-        loop.run(n_ticks=TICKS)
-    return 5 * n_envs / (time.perf_counter() - t)
+    best = np.inf
+    for _ in range(reps):
+        for e in range(n_envs):
+            loop.reset(e)
+        t = time.perf_counter()
+        for _ in range(STEPS):
+            loop.run(n_ticks=TICKS)
+        best = min(best, time.perf_counter() - t)
+    return STEPS * n_envs / best
 
 
 def _bare_all_cores(loop: BatchLoop, ctrl: np.ndarray, n: int, threads: int, reps: int) -> float:
@@ -244,16 +266,15 @@ def run(reps: int = 5, envs: int = 32, threads: int | None = None, train: bool =
     threads = threads or os.cpu_count() or 1
     out = {}
     for action in ("task", "joint"):
-        loop = BatchLoop(1, action, threads=1)
+        loop = BatchLoop(1, action, threads=1, frame=FRAME)
         loop.run(n_ticks=1)  # compile / load the cached kernel
-        ctl, ctrl, final = _controlled(loop, reps)
-        bare = _bare(loop, ctrl, final, reps)
-        out[f"{action}_steps_per_s"] = ctl
-        out[f"bare_{action}_trajectory_steps_per_s"] = bare
-        out[f"{action}_ratio"] = ctl / bare
-        out[f"{action}_steps_per_s_all_cores"] = _all_cores(action, envs, threads)
+        r = _controlled_vs_bare(loop, reps)
+        out[f"{action}_steps_per_s"] = r["controlled"]
+        out[f"bare_{action}_trajectory_steps_per_s"] = r["bare"]
+        out[f"{action}_ratio"] = r["ratio"]
+        out[f"{action}_steps_per_s_all_cores"] = _all_cores(action, envs, threads, reps)
         if action == "task":
-            out["bare_all_cores_steps_per_s"] = _bare_all_cores(loop, ctrl, envs, threads, reps)
+            out["bare_all_cores_steps_per_s"] = _bare_all_cores(loop, r["ctrl"], envs, threads, reps)
     out["bare_steps_per_s"] = out["bare_task_trajectory_steps_per_s"]
     if train:
         for action in ("task", "joint"):

@@ -24,7 +24,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from tsloco.dynamics.mujoco_compiled import leg_task_dynamics
+from tsloco.dynamics.mujoco_compiled import LegWork, leg_task_dynamics_into, leg_work
 from tsloco.references.table import F_REF, PHI, Q_MOTOR, X_REF, XD_REF
 from tsloco.robot.state import FOOT, HIP_YAW, TASK_MOTORS
 
@@ -54,15 +54,15 @@ class ControlGains(NamedTuple):
 
 
 @njit(cache=True)
-def task_space_torque(J, Lam, grav, x, xd, x_tgt, F_ref, phi, kp_sw, kd_sw, kp_st, kd_st, xd_ref, w):
-    """τ_ID (10,) for both legs from per-leg J (2, 3, 3) on the task joints
+def task_space_torque_into(tau, J, Lam, grav, x, xd, x_tgt, F_ref, phi, kp_sw, kd_sw, kp_st, kd_st,
+                           xd_ref, w, a, f):
+    """τ_ID into ``tau`` (10,) for both legs from per-leg J (2, 3, 3) on the task joints
     (hip roll, hip pitch, knee: ``TASK_MOTORS``), Λ (2, 3, 3), gravity term (2, 3),
     feet x, ẋ, targets, F_ref and ẋ_ref (2, 3), φ (2,) and the weight w of ẋ_ref in
-    the swing damping. Hip yaw and foot get 0 here.
+    the swing damping; ``a``, ``f`` (3,) scratch. Hip yaw and foot get 0 here.
     """
-    tau = np.zeros(10)
-    a, f = np.empty(3), np.empty(3)  # plain loops: no BLAS call for 3 × 3 (its overhead dominates)
-    for k in range(2):
+    tau[:] = 0.0
+    for k in range(2):  # plain loops: no BLAS call for 3 × 3 (its overhead dominates)
         for r in range(3):
             e = x_tgt[k, r] - x[k, r]
             a[r] = kp_sw[r] * e + kd_sw[r] * (w * xd_ref[k, r] - xd[k, r])  # ẍ_des
@@ -72,30 +72,85 @@ def task_space_torque(J, Lam, grav, x, xd, x_tgt, F_ref, phi, kp_sw, kd_sw, kp_s
             f[r] = phi[k] * f[r] + (1.0 - phi[k]) * f_sw
         for n in range(3):
             tau[5 * k + TASK_MOTORS[n]] = J[k, 0, n] * f[0] + J[k, 1, n] * f[1] + J[k, 2, n] * f[2]
+
+
+@njit(cache=True)
+def task_space_torque(J, Lam, grav, x, xd, x_tgt, F_ref, phi, kp_sw, kd_sw, kp_st, kd_st, xd_ref, w):
+    """τ_ID (10,): :func:`task_space_torque_into` into a new array."""
+    tau = np.empty(10)
+    task_space_torque_into(tau, J, Lam, grav, x, xd, x_tgt, F_ref, phi, kp_sw, kd_sw, kp_st, kd_st,
+                           xd_ref, w, np.empty(3), np.empty(3))
     return tau
+
+
+@njit(cache=True)
+def orientation_torque_into(tau, q, qd, theta_tgt, kp_j, kd_j):
+    """Joint PD on hip yaw and foot pitch into ``tau`` (10,; 0 elsewhere):
+    θ_tgt (4,) = [L yaw, L foot, R yaw, R foot]."""
+    tau[:] = 0.0
+    for k in range(2):
+        for n, i in enumerate((HIP_YAW, FOOT)):
+            j = 5 * k + i
+            tau[j] = kp_j[n] * (theta_tgt[2 * k + n] - q[j]) - kd_j[n] * qd[j]
 
 
 @njit(cache=True)
 def orientation_torque(q, qd, theta_tgt, kp_j, kd_j):
     """Joint PD on hip yaw and foot pitch (10,): θ_tgt (4,) = [L yaw, L foot, R yaw, R foot]."""
-    tau = np.zeros(10)
-    for k in range(2):
-        for n, i in enumerate((HIP_YAW, FOOT)):
-            j = 5 * k + i
-            tau[j] = kp_j[n] * (theta_tgt[2 * k + n] - q[j]) - kd_j[n] * qd[j]
+    tau = np.empty(10)
+    orientation_torque_into(tau, q, qd, theta_tgt, kp_j, kd_j)
     return tau
+
+
+@njit(cache=True)
+def joint_pd_torque_into(tau, q, qd, q_tgt, kp, kd):
+    """Joint-space baseline τ = K_P (q_tgt − q) − K_D q̇ for the 10 motors, into ``tau``."""
+    for i in range(tau.shape[0]):
+        tau[i] = kp[i] * (q_tgt[i] - q[i]) - kd[i] * qd[i]
 
 
 @njit(cache=True)
 def joint_pd_torque(q, qd, q_tgt, kp, kd):
     """Joint-space baseline τ = K_P (q_tgt − q) − K_D q̇ for the 10 motors."""
-    return kp * (q_tgt - q) - kd * qd
+    tau = np.empty(q.shape[0])
+    joint_pd_torque_into(tau, q, qd, q_tgt, kp, kd)
+    return tau
 
+
+class ControllerWork(NamedTuple):
+    """Preallocated arrays of :func:`controller_torque_into`: the torque τ (10,), the feet's
+    targets x_tgt (2, 3), the reference's F_ref and ẋ_ref (2, 3) and φ (2,) of this tick,
+    θ_tgt (4,), the orientation torque (10,), scratch (3,) ×2, the joint-space target
+    q_tgt (10,), and the leg dynamics' :class:`~tsloco.dynamics.mujoco_compiled.LegWork`
+    (whose ``x`` holds the feet)."""
+
+    tau: np.ndarray
+    x_tgt: np.ndarray
+    F_ref: np.ndarray
+    xd_ref: np.ndarray
+    phi: np.ndarray
+    theta_tgt: np.ndarray
+    tau_orient: np.ndarray
+    a: np.ndarray
+    f: np.ndarray
+    q_tgt: np.ndarray
+    leg: LegWork
 
 
 @njit(cache=True)
-def controller_torque(task, q, qd, ref, residual, data, lay, gains):
-    """Commanded motor torques (10,) of one tick, plus feet x and targets (2, 3).
+def controller_work(lay):
+    """A :class:`ControllerWork` for the layout ``lay``."""
+    leg = leg_work(lay)
+    leg.x[:] = 0.0
+    return ControllerWork(np.empty(10), np.zeros((2, 3)), np.empty((2, 3)), np.empty((2, 3)), np.empty(2),
+                          np.empty(4), np.empty(10), np.empty(3), np.empty(3), np.empty(10), leg)
+
+
+@njit(cache=True)
+def controller_torque_into(task, q, qd, ref, residual, data, lay, gains, work):
+    """Commanded motor torques of one tick into ``work.tau`` (10,), with the feet x in
+    ``work.leg.x`` and their targets in ``work.x_tgt`` (2, 3; zero in joint space);
+    ``work``: a :class:`ControllerWork`, so nothing is allocated per tick.
 
     ``q``, ``qd``: motor encoders (10,); ``ref``: the reference row at the current phase
     (:mod:`tsloco.references.table` channels); ``residual``: the policy's (10,) in the
@@ -104,15 +159,36 @@ def controller_torque(task, q, qd, ref, residual, data, lay, gains):
     Task space: x_target = x_ref + residual[0:6], θ_target = θ_neutral + residual[6:10],
     τ = τ_ID + τ_orient. Joint space: τ = K_P (q_ref + residual − q) − K_D q̇.
     """
+    tau = work.tau
     if task:
-        J, Lam, grav, x, xd = leg_task_dynamics(data, lay)
-        x_tgt = (ref[X_REF] + residual[0:6]).reshape(2, 3)
-        F_ref = ref[F_REF].copy().reshape(2, 3)
-        tau = task_space_torque(J, Lam, grav, x, xd, x_tgt, F_ref, ref[PHI].copy(), gains.kp_swing,
-                                gains.kd_swing, gains.kp_stance, gains.kd_stance,
-                                ref[XD_REF].copy().reshape(2, 3), gains.xd_ref_swing[0])
-        tau += orientation_torque(q, qd, gains.theta_neutral + residual[6:10], gains.kp_orient,
-                                  gains.kd_orient)
-        return tau, x, x_tgt
-    tau = joint_pd_torque(q, qd, ref[Q_MOTOR] + residual, gains.kp_joint, gains.kd_joint)
-    return tau, np.zeros((2, 3)), np.zeros((2, 3))
+        leg = work.leg
+        leg_task_dynamics_into(data, lay, leg)
+        x_ref, F_ref, xd_ref, phi = ref[X_REF], ref[F_REF], ref[XD_REF], ref[PHI]
+        for k in range(2):
+            work.phi[k] = phi[k]
+            for r in range(3):
+                work.x_tgt[k, r] = x_ref[3 * k + r] + residual[3 * k + r]
+                work.F_ref[k, r] = F_ref[3 * k + r]
+                work.xd_ref[k, r] = xd_ref[3 * k + r]
+        for i in range(4):
+            work.theta_tgt[i] = gains.theta_neutral[i] + residual[6 + i]
+        task_space_torque_into(tau, leg.J, leg.Lam, leg.grav, leg.x, leg.xd, work.x_tgt, work.F_ref,
+                               work.phi, gains.kp_swing, gains.kd_swing, gains.kp_stance, gains.kd_stance,
+                               work.xd_ref, gains.xd_ref_swing[0], work.a, work.f)
+        orientation_torque_into(work.tau_orient, q, qd, work.theta_tgt, gains.kp_orient, gains.kd_orient)
+        for i in range(10):
+            tau[i] += work.tau_orient[i]
+        return
+    q_ref = ref[Q_MOTOR]
+    for i in range(10):
+        work.q_tgt[i] = q_ref[i] + residual[i]
+    joint_pd_torque_into(tau, q, qd, work.q_tgt, gains.kp_joint, gains.kd_joint)
+
+
+@njit(cache=True)
+def controller_torque(task, q, qd, ref, residual, data, lay, gains):
+    """Commanded motor torques (10,) of one tick, plus feet x and targets (2, 3):
+    :func:`controller_torque_into` with a fresh workspace."""
+    work = controller_work(lay)
+    controller_torque_into(task, q, qd, ref, residual, data, lay, gains, work)
+    return work.tau, work.leg.x, work.x_tgt

@@ -18,7 +18,8 @@ import mujoco
 import numpy as np
 from numba import njit
 
-from tsloco.dynamics.linalg import dependent_map_into, leg_operational_space
+from tsloco.dynamics.linalg import (DepWork, OpSpaceWork, dep_work, dependent_map_into,
+                                    leg_operational_space3_into, op_space_work)
 from tsloco.dynamics.core import Partition
 from tsloco.dynamics.mujoco_backend import GRAVITY, loop_equalities
 from tsloco.robot.model import SIDES
@@ -29,11 +30,12 @@ FREE_LIN, FREE_ROT, BALL, HINGE = 0, 1, 2, 3
 
 class MjArrays(NamedTuple):
     """The ``mjData`` arrays :func:`leg_task_dynamics` reads, 2-D as in ``mjData``
-    (xpos (nbody, 3), xmat (nbody, 9), …), plus the full mass matrix M (nv, nv)."""
+    (xpos (nbody, 3), xmat (nbody, 9), …), and the mass matrix as MuJoCo stores it
+    (``mjData.M``, sparse; :attr:`LegLayout.M_adr` says where each leg entry is)."""
 
     qpos: np.ndarray
     qvel: np.ndarray
-    M: np.ndarray
+    M: np.ndarray  # mjData.M: the sparse mass matrix
     xpos: np.ndarray
     xmat: np.ndarray
     xanchor: np.ndarray
@@ -42,8 +44,8 @@ class MjArrays(NamedTuple):
     subtree_com: np.ndarray
 
     @classmethod
-    def of(cls, d: mujoco.MjData, M: np.ndarray) -> "MjArrays":
-        return cls(d.qpos, d.qvel, M, d.xpos, d.xmat, d.xanchor, d.xaxis, d.site_xpos, d.subtree_com)
+    def of(cls, d: mujoco.MjData) -> "MjArrays":
+        return cls(d.qpos, d.qvel, d.M, d.xpos, d.xmat, d.xanchor, d.xaxis, d.site_xpos, d.subtree_com)
 
 
 class LegLayout(NamedTuple):
@@ -63,6 +65,7 @@ class LegLayout(NamedTuple):
     loop_anchor: np.ndarray  # (2, 2, 2, 3) local anchor points
     foot_site: np.ndarray  # (2,)
     foot_body: np.ndarray  # (2,)
+    M_adr: np.ndarray  # (2, na, na) where M[dof_i, dof_j] of leg active dofs i, j is in M (−1: zero)
     pelvis: int
     pelvis_frame: bool  # task-space frame: pelvis (True) or heading (False)
 
@@ -110,6 +113,7 @@ class LegLayout(NamedTuple):
             loop_body[leg, slot] = (b1, b2)
             loop_anchor[leg, slot] = (m.eq_data[e, 0:3], m.eq_data[e, 3:6])
         return cls(leg_dofs=leg_dofs, dep_l=dep_l, task_l=task_l, dof_kind=kind,
+                   M_adr=_mass_addresses(m, leg_dofs, np.concatenate([task_l, dep_l])),
                    dof_jnt=m.dof_jntid.astype(np.int64), dof_body=m.dof_bodyid.astype(np.int64),
                    dof_sub=sub, moves=moves, subtree_mass=m.body_subtreemass.copy(),
                    loop_body=loop_body, loop_anchor=loop_anchor,
@@ -117,13 +121,32 @@ class LegLayout(NamedTuple):
                    pelvis=int(idx.pelvis_body), pelvis_frame=check_frame(frame) == "pelvis")
 
 
+def _mass_addresses(m: mujoco.MjModel, leg_dofs: np.ndarray, active: np.ndarray) -> np.ndarray:
+    """Where each entry M[i, j] of the legs' active dofs lives in MuJoCo's sparse
+    ``mjData.M`` (−1: structurally zero), found by filling ``M`` with its own indices and
+    expanding it with ``mj_fullM``: no assumption about MuJoCo's storage order."""
+    d = mujoco.MjData(m)
+    d.M[:] = np.arange(1, d.M.size + 1)
+    full = np.zeros((m.nv, m.nv))
+    mujoco.mj_fullM(m, d, full)
+    dofs = leg_dofs[:, active]  # (2, na)
+    return full[dofs[:, :, None], dofs[:, None, :]].astype(np.int64) - 1
+
+
+@njit(cache=True)
+def heading_into(q, R):
+    """R (3, 3) = the heading rotation (yaw only) of the quaternion q (wxyz)."""
+    yaw = yaw_wxyz(q[0], q[1], q[2], q[3])
+    c, s = np.cos(yaw), np.sin(yaw)
+    R[:] = 0.0
+    R[0, 0], R[0, 1], R[1, 0], R[1, 1], R[2, 2] = c, -s, s, c, 1.0
+
+
 @njit(cache=True)
 def heading_from_quat(q):
     """Compiled :func:`tsloco.robot.heading_rotation` for one quaternion."""
-    yaw = yaw_wxyz(q[0], q[1], q[2], q[3])
-    c, s = np.cos(yaw), np.sin(yaw)
-    R = np.zeros((3, 3))
-    R[0, 0], R[0, 1], R[1, 0], R[1, 1], R[2, 2] = c, -s, s, c, 1.0
+    R = np.empty((3, 3))
+    heading_into(q, R)
     return R
 
 
@@ -165,44 +188,84 @@ def _world_point(xpos, xmat, b, local, p):
     return p
 
 
-@njit(cache=True)
-def leg_task_dynamics(data, lay):
-    """Per-leg J_leg, Λ, gravity term (task joints), x and ẋ in the task-space frame:
-    the heading frame, or with ``pelvis_frame`` the pelvis's own (x = Rᵀ(p − p_pelvis),
-    ẋ = Rᵀ J_leg q̇_leg: the pelvis's rotation moves the frame with the foot).
+class LegWork(NamedTuple):
+    """Preallocated arrays of :func:`leg_task_dynamics_into` (the 2 kHz loop allocates
+    nothing per tick): its outputs J (2, 3, 3), Lam (2, 3, 3), grav (2, 3), x (2, 3),
+    xd (2, 3), then scratch sized by the layout (:func:`leg_work`)."""
 
-    ``data``: :class:`MjArrays`; ``lay``: :class:`LegLayout`. Returns J (2, 3, 3), Lam (2, 3, 3), grav (2, 3), x (2, 3), xd (2, 3).
+    J: np.ndarray
+    Lam: np.ndarray
+    grav: np.ndarray
+    x: np.ndarray
+    xd: np.ndarray
+    R_h: np.ndarray  # (3, 3) task-space frame → world
+    active: np.ndarray  # (na,) local indices: task joints first, then dependent dofs
+    w_pel: np.ndarray  # (3,) pelvis angular velocity in the world
+    axes: np.ndarray  # (n, 3) world axis of each leg dof
+    anchors: np.ndarray  # (n, 3)
+    p1: np.ndarray
+    p2: np.ndarray
+    full: np.ndarray  # (n,) 0..n-1
+    Jc: np.ndarray  # (6, na) loop-closure Jacobian on the active dofs
+    Gam: np.ndarray  # (na, nt) Γ restricted to the task joints
+    MG: np.ndarray  # (na, nt) M Γ
+    M_leg: np.ndarray  # (nt, nt)
+    G_leg: np.ndarray  # (nt,)
+    J_site: np.ndarray  # (3, n) foot point Jacobian, world
+    J_w: np.ndarray  # (3, nt)
+    v: np.ndarray
+    dp: np.ndarray
+    dep: DepWork
+    op: OpSpaceWork
+
+
+@njit(cache=True)
+def leg_work(lay):
+    """A :class:`LegWork` for the layout ``lay`` (:class:`LegLayout`)."""
+    n, nd, nt = lay.leg_dofs.shape[1], lay.dep_l.shape[0], lay.task_l.shape[0]
+    na = nd + nt
+    active = np.empty(na, np.int64)
+    active[:nt] = lay.task_l
+    active[nt:] = lay.dep_l
+    return LegWork(np.empty((2, 3, 3)), np.empty((2, 3, 3)), np.empty((2, 3)), np.empty((2, 3)),
+                   np.empty((2, 3)), np.empty((3, 3)), active, np.empty(3), np.empty((n, 3)),
+                   np.empty((n, 3)), np.empty(3), np.empty(3), np.arange(n), np.empty((6, na)),
+                   np.empty((na, nt)), np.empty((na, nt)), np.empty((nt, nt)), np.empty(nt), np.empty((3, n)),
+                   np.empty((3, nt)), np.empty(3), np.empty(3), dep_work(nd, nt), op_space_work())
+
+
+@njit(cache=True)
+def leg_task_dynamics_into(data, lay, work):
+    """Per-leg J_leg, Λ, gravity term (task joints), x and ẋ in the task-space frame,
+    written into ``work`` (:class:`LegWork`: ``work.J``, ``.Lam``, ``.grav``, ``.x``,
+    ``.xd``): the heading frame, or with ``pelvis_frame`` the pelvis's own
+    (x = Rᵀ(p − p_pelvis), ẋ = Rᵀ J_leg q̇_leg: the pelvis's rotation moves the frame
+    with the foot).
+
+    ``data``: :class:`MjArrays`; ``lay``: :class:`LegLayout`. Shapes: J (2, 3, 3),
+    Lam (2, 3, 3), grav (2, 3), x (2, 3), xd (2, 3).
     Γ restricted to the task joints is nonzero only on the task and dependent rows
     ("active" dofs), so only those columns of the Jacobians are formed.
     """
     # every field unpacked once: the inner loops then index plain arrays
     qpos, qvel, M, xpos, xmat, xanchor, xaxis, site_xpos, com = data
     (leg_dofs, dep_l, task_l, kind, jnt, body, sub, moves, subtree_mass, loop_body, loop_anchor,
-     foot_site, foot_body, pelvis, pelvis_frame) = lay
+     foot_site, foot_body, M_adr, pelvis, pelvis_frame) = lay
+    (J_out, L_out, g_out, x_out, xd_out, R_h, active, w_pel, axes, anchors, p1, p2, full, Jc, Gam, MG,
+     M_leg, G_leg, J_site, J_w, v, dp, dep, op) = work
     if pelvis_frame:
-        R_h = np.empty((3, 3))
         for r in range(3):
             for c in range(3):
                 R_h[r, c] = xmat[pelvis, 3 * r + c]
     else:
-        R_h = heading_from_quat(qpos[3:7])
-    J_out, L_out = np.zeros((2, 3, 3)), np.zeros((2, 3, 3))
-    g_out, x_out, xd_out = np.zeros((2, 3)), np.zeros((2, 3)), np.zeros((2, 3))
+        heading_into(qpos[3:7], R_h)
+    x_out[:] = 0.0
+    xd_out[:] = 0.0
     n = leg_dofs.shape[1]
-    nd, nt = dep_l.shape[0], task_l.shape[0]
-    na = nd + nt
-    active = np.empty(na, np.int64)  # local indices: task joints first, then dependent dofs
-    active[:nt] = task_l
-    active[nt:] = dep_l
-    w_pel = np.empty(3)  # pelvis angular velocity in the world
+    nt = task_l.shape[0]
+    na = active.shape[0]
     for r in range(3):
         w_pel[r] = xmat[pelvis, 3 * r] * qvel[3] + xmat[pelvis, 3 * r + 1] * qvel[4] + xmat[pelvis, 3 * r + 2] * qvel[5]
-    axes, anchors = np.empty((n, 3)), np.empty((n, 3))
-    p1, p2, full = np.empty(3), np.empty(3), np.arange(n)
-    Jc = np.empty((6, na))
-    Gam = np.zeros((na, nt))
-    M_leg, G_leg, J_site = np.zeros((nt, nt)), np.zeros(nt), np.empty((3, n))
-    J_w, v, dp = np.empty((3, nt)), np.empty(3), np.empty(3)
     for k in range(2):
         dofs = leg_dofs[k]
         for c in range(n):
@@ -216,9 +279,8 @@ def leg_task_dynamics(data, lay):
         Gam[:] = 0.0
         for i in range(nt):
             Gam[i, i] = 1.0
-        dependent_map_into(Jc, nt, Gam[nt:])
-        # M_leg = Γᵀ M Γ and G_leg = Γᵀ G over the active dofs
-        M_leg[:] = 0.0
+        dependent_map_into(Jc, nt, Gam[nt:], dep)
+        # M_leg = Γᵀ (M Γ) and G_leg = Γᵀ G over the active dofs (M Γ first: 3 columns)
         G_leg[:] = 0.0
         for i in range(na):
             di = dofs[active[i]]
@@ -227,13 +289,21 @@ def leg_task_dynamics(data, lay):
             gi = subtree_mass[b] * 9.81 * (a[0] * (com[b, 1] - o[1]) - a[1] * (com[b, 0] - o[0]))
             for u in range(nt):
                 G_leg[u] += Gam[i, u] * gi
+            for w in range(nt):
+                MG[i, w] = 0.0
             for j in range(na):
-                mij = M[di, dofs[active[j]]]
-                if mij != 0.0:
-                    for u in range(nt):
-                        gu = Gam[i, u] * mij
-                        for w in range(nt):
-                            M_leg[u, w] += gu * Gam[j, w]
+                adr = M_adr[k, i, j]
+                if adr >= 0:
+                    mij = M[adr]
+                    for w in range(nt):
+                        MG[i, w] += mij * Gam[j, w]
+        for u in range(nt):
+            for w in range(u, nt):  # symmetric
+                m_uw = 0.0
+                for i in range(na):
+                    m_uw += Gam[i, u] * MG[i, w]
+                M_leg[u, w] = m_uw
+                M_leg[w, u] = m_uw
         p = site_xpos[foot_site[k]]
         _point_jac_into(J_site, 0, p, foot_body[k], dofs, full, axes, anchors, moves, 1.0)
         J_w[:] = 0.0
@@ -245,7 +315,7 @@ def leg_task_dynamics(data, lay):
         for r in range(3):
             for u in range(nt):
                 J_leg[r, u] = R_h[0, r] * J_w[0, u] + R_h[1, r] * J_w[1, u] + R_h[2, r] * J_w[2, u]
-        Lam, grav = leg_operational_space(J_leg, M_leg, G_leg)
+        leg_operational_space3_into(J_leg, M_leg, G_leg, L_out[k], g_out[k], op)
         for r in range(3):
             dp[r] = p[r] - xpos[pelvis, r]
             v[r] = 0.0
@@ -256,20 +326,24 @@ def leg_task_dynamics(data, lay):
             v[0] += w_pel[1] * dp[2] - w_pel[2] * dp[1]
             v[1] += w_pel[2] * dp[0] - w_pel[0] * dp[2]
             v[2] += w_pel[0] * dp[1] - w_pel[1] * dp[0]
-        L_out[k], g_out[k] = Lam, grav
         for r in range(3):
             for c in range(3):
                 x_out[k, r] += R_h[c, r] * dp[c]
                 xd_out[k, r] += R_h[c, r] * v[c]
-    return J_out, L_out, g_out, x_out, xd_out
 
 
-def leg_task_dynamics_from_data(m: mujoco.MjModel, d: mujoco.MjData, layout: LegLayout, M=None):
-    """Convenience wrapper for tests/Python callers (kinematics must be current)."""
-    if M is None:
-        M = np.zeros((m.nv, m.nv))
-        mujoco.mj_fullM(m, d, M)
-    return leg_task_dynamics(MjArrays.of(d, M), layout)
+@njit(cache=True)
+def leg_task_dynamics(data, lay):
+    """:func:`leg_task_dynamics_into` with a fresh workspace; returns J (2, 3, 3),
+    Lam (2, 3, 3), grav (2, 3), x (2, 3), xd (2, 3)."""
+    work = leg_work(lay)
+    leg_task_dynamics_into(data, lay, work)
+    return work.J, work.Lam, work.grav, work.x, work.xd
+
+
+def leg_task_dynamics_from_data(d: mujoco.MjData, layout: LegLayout):
+    """Convenience wrapper for tests/Python callers (kinematics and ``M`` must be current)."""
+    return leg_task_dynamics(MjArrays.of(d), layout)
 
 
 del GRAVITY  # the kernel hard-codes g = 9.81 m/s² like the MuJoCo backend

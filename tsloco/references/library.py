@@ -64,7 +64,16 @@ def channel_names() -> list[str]:
 # --- interpolation: the one rule, compiled; the 2 kHz kernel calls it per tick -------
 @njit(cache=True)
 def interpolate(table, speeds, v, phase):
-    """Channels (n_channels,) at speed ``v`` and ``phase`` (scalars).
+    """Channels (n_channels,) at speed ``v`` and ``phase`` (scalars):
+    :func:`interpolate_into` into a new array."""
+    out = np.empty(table.shape[2])
+    interpolate_into(table, speeds, v, phase, out)
+    return out
+
+
+@njit(cache=True)
+def interpolate_into(table, speeds, v, phase, out):
+    """Channels at speed ``v`` and ``phase`` (scalars) into ``out`` (n_channels,).
 
     Bilinear: linear in speed between the neighbouring grid speeds (ascending; ``v``
     clamped to [speeds[0], speeds[-1]]) and linear in phase between neighbouring samples
@@ -83,12 +92,10 @@ def interpolate(table, speeds, v, phase):
     j0 = int(np.floor(u)) % P
     j1 = (j0 + 1) % P
     wp = u - np.floor(u)
-    out = np.empty(table.shape[2])
     for c in range(table.shape[2]):
         a = (1 - wp) * table[i0, j0, c] + wp * table[i0, j1, c]
         b = (1 - wp) * table[i1, j0, c] + wp * table[i1, j1, c]
         out[c] = (1 - ws) * a + ws * b
-    return out
 
 
 @njit(cache=True)

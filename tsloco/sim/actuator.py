@@ -41,15 +41,15 @@ class ActuatorArrays(NamedTuple):
 
 
 @njit(cache=True)
-def actuate(tau_cmd, omega, tau_max, omega_max, buffer, head, speed_limit):
-    """The authors' actuator model for one tick; returns (applied τ, new head).
+def actuate_into(out, tau_cmd, omega, tau_max, omega_max, buffer, head, speed_limit):
+    """The authors' actuator model for one tick: the applied τ into ``out``; returns the
+    new head.
 
     Clip to ±τmax, push into the delay line ``buffer`` (delay = len(buffer) − 1 ticks),
     take the oldest entry, then the torque–speed curve tlim = 2 τmax (1 − |ω|/ωmax)
     clipped to [0, τmax] at the current speed.
     """
     n = buffer.shape[0]
-    out = np.empty(tau_cmd.shape[0])
     for i in range(tau_cmd.shape[0]):
         buffer[head, i] = min(max(tau_cmd[i], -tau_max[i]), tau_max[i])
     old = (head + 1) % n
@@ -60,8 +60,15 @@ def actuate(tau_cmd, omega, tau_max, omega_max, buffer, head, speed_limit):
             lim = min(max(lim, 0.0), tau_max[i])
             t = min(max(t, -lim), lim)
         out[i] = t
-    return out, old
+    return old
 
+
+@njit(cache=True)
+def actuate(tau_cmd, omega, tau_max, omega_max, buffer, head, speed_limit):
+    """:func:`actuate_into` into a new array; returns (applied τ, new head)."""
+    out = np.empty(tau_cmd.shape[0])
+    head = actuate_into(out, tau_cmd, omega, tau_max, omega_max, buffer, head, speed_limit)
+    return out, head
 
 
 def torque_speed_limit(tau: np.ndarray, omega: np.ndarray, tau_max: np.ndarray,

@@ -11,7 +11,7 @@ with one ``mjData`` each. The controller reads only what the robot would know
 
 Per tick and simulation:
 
-1. ``mj_step1`` (kinematics, mass matrix, …), ``mj_fullM``;
+1. ``mj_step1`` (kinematics, mass matrix, …);
 2. reference at the current phase (x_ref, F_ref, φ, q_ref) from the
    :class:`~tsloco.references.table.RefTable`, advanced by dt / period(v_cmd);
 3. the controller (:func:`tsloco.control.laws.controller_torque`): task space
@@ -35,13 +35,13 @@ from numba.core import types
 from numba.extending import intrinsic
 
 from tsloco.control.gains import Gains
-from tsloco.control.laws import ControlGains, controller_torque
+from tsloco.control.laws import ControlGains, controller_torque_into, controller_work
 from tsloco.dynamics.mujoco_compiled import LegLayout, MjArrays
-from tsloco.references.library import interpolate
+from tsloco.references.library import interpolate_into
 from tsloco.references.table import RefTable
 from tsloco.robot.model import SimVariant, build_model
 from tsloco.robot.state import RobotIndex
-from tsloco.sim.actuator import ActuatorArrays, ActuatorConfig, actuate
+from tsloco.sim.actuator import ActuatorArrays, ActuatorConfig, actuate_into
 from tsloco.sim.tick_sums import N_FEATURES, TickSumOptions, accumulate_features, add_grf
 
 ACTIONS = ("task", "joint")
@@ -60,7 +60,6 @@ _load_libmujoco()
 # pointers are passed as integers (same ABI as mjModel* / mjData* / mjtNum*)
 _mj_step1 = types.ExternalFunction("mj_step1", types.void(types.intp, types.intp))
 _mj_step2 = types.ExternalFunction("mj_step2", types.void(types.intp, types.intp))
-_mj_fullM = types.ExternalFunction("mj_fullM", types.void(types.intp, types.intp, types.intp))
 _mj_kinematics = types.ExternalFunction("mj_kinematics", types.void(types.intp, types.intp))
 # mj_objectVelocity(m, d, objtype, objid, res[6], flg_local)
 _mj_objectVelocity = types.ExternalFunction(
@@ -81,23 +80,21 @@ def as_ptr(typingctx, addr):
 
 # fields of mjData the kernel reads or writes, by address (stable: not in the arena)
 FIELDS = ("qpos", "qvel", "ctrl", "xpos", "xmat", "xanchor", "xaxis", "site_xpos", "subtree_com",
-          "qacc", "site_xmat", "sensordata")
-QPOS, QVEL, CTRL, XPOS, XMAT, XANCHOR, XAXIS, SITE_XPOS, SUBTREE_COM, QACC, SITE_XMAT, SENSORDATA = \
+          "qacc", "site_xmat", "sensordata", "M")
+QPOS, QVEL, CTRL, XPOS, XMAT, XANCHOR, XAXIS, SITE_XPOS, SUBTREE_COM, QACC, SITE_XMAT, SENSORDATA, MASS = \
     range(len(FIELDS))
 # model sizes, in the order of SimPointers.dims
-NQ, NV, NU, NBODY, NJNT, NSITE, NSENSORDATA = range(7)
+NQ, NV, NU, NBODY, NJNT, NSITE, NSENSORDATA, NM = range(8)
 
 
 class SimPointers(NamedTuple):
     """Where the N simulations live: ``mjModel*``, one ``mjData*`` per simulation, the
-    addresses of its :data:`FIELDS` (N, len(FIELDS)), the model sizes and a mass-matrix
-    buffer per simulation (N, nv, nv)."""
+    addresses of its :data:`FIELDS` (N, len(FIELDS)) and the model sizes."""
 
     model: int
     data: np.ndarray
     fields: np.ndarray
     dims: np.ndarray
-    M: np.ndarray
 
 
 class Commands(NamedTuple):
@@ -160,8 +157,7 @@ def _run(n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, motors,
         qacc = numba.carray(as_ptr(f[QACC]), (nv,))
         site_xmat = numba.carray(as_ptr(f[SITE_XMAT]), (nsite, 9))
         sensordata = numba.carray(as_ptr(f[SENSORDATA]), (dims[NSENSORDATA],))
-        M = sims.M[e]
-        data = MjArrays(qpos, qvel, M, numba.carray(as_ptr(f[XPOS]), (nbody, 3)),
+        data = MjArrays(qpos, qvel, numba.carray(as_ptr(f[MASS]), (dims[NM],)), numba.carray(as_ptr(f[XPOS]), (nbody, 3)),
                         numba.carray(as_ptr(f[XMAT]), (nbody, 9)),
                         numba.carray(as_ptr(f[XANCHOR]), (njnt, 3)),
                         numba.carray(as_ptr(f[XAXIS]), (njnt, 3)), site_xpos,
@@ -173,27 +169,28 @@ def _run(n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, motors,
         acc[:] = 0.0
         q = np.empty(10)
         qd = np.empty(10)
+        ref = np.empty(table.shape[2])
+        applied = np.empty(10)
+        work = controller_work(layout)  # everything the controller writes: no allocation per tick
         for t in range(n_ticks):
             _mj_step1(m_ptr, d_ptr)
             for i in range(10):
                 q[i] = qpos[motors.qpos[i]]
                 qd[i] = qvel[motors.dof[i]]
-            ref = interpolate(table, speeds, cmd.speed[e], phase[e])
+            interpolate_into(table, speeds, cmd.speed[e], phase[e], ref)
             for k in range(2):
                 _mj_objectVelocity(m_ptr, d_ptr, _OBJ_SITE, layout.foot_site[k], vel6.ctypes.data, 0)
                 site_vel[k] = vel6[3:6]
             accumulate_features(acc, qpos, qvel, qacc, site_xpos, site_xmat, site_vel, layout.foot_site,
                                 ref, opts)
-            if task:
-                _mj_fullM(m_ptr, d_ptr, M.ctypes.data)
-            tau, x, x_tgt = controller_torque(task, q, qd, ref, cmd.residual[e], data, layout, gains)
-            applied, heads[e] = actuate(tau, qd, actuators.tau_max, actuators.omega_max,
-                                        delay.buffers[e], heads[e], actuators.speed_limit)
+            controller_torque_into(task, q, qd, ref, cmd.residual[e], data, layout, gains, work)
+            heads[e] = actuate_into(applied, work.tau, qd, actuators.tau_max, actuators.omega_max,
+                                    delay.buffers[e], heads[e], actuators.speed_limit)
             for i in range(10):
                 ctrl[actuators.actuator_id[i]] = applied[i] / actuators.gear[i]
             if log_on:
-                log_x[e, t] = x.ravel()
-                log_x_target[e, t] = x_tgt.ravel()
+                log_x[e, t] = work.leg.x.ravel()
+                log_x_target[e, t] = work.x_tgt.ravel()
                 log_qpos[e, t] = qpos
                 log_qvel[e, t] = qvel
                 log_ref[e, t] = ref
@@ -243,10 +240,11 @@ class BatchLoop:
         self.dt = float(self.m.opt.timestep)
         self.threads = threads or numba.config.NUMBA_NUM_THREADS
         m = self.m
-        dims = np.array([m.nq, m.nv, m.nu, m.nbody, m.njnt, m.nsite, m.nsensordata], np.int64)
+        dims = np.array([m.nq, m.nv, m.nu, m.nbody, m.njnt, m.nsite, m.nsensordata, self.datas[0].M.size],
+                        np.int64)
         self.sims = SimPointers(m._address, np.array([d._address for d in self.datas], np.intp),
                                 np.array([[getattr(d, f).ctypes.data for f in FIELDS] for d in self.datas],
-                                         np.intp), dims, np.zeros((n_envs, m.nv, m.nv)))
+                                         np.intp), dims)
         self.cmd = Commands(np.zeros((n_envs, 10)), np.zeros(n_envs), np.zeros(n_envs),
                             np.full(n_envs, self.reference.period(0.0)), np.ones(n_envs, np.bool_))
         # the same arrays under their own names
