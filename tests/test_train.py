@@ -119,6 +119,28 @@ def test_resume_may_lower_the_learning_rate_and_nothing_of_the_recipe_else(tmp_p
     assert len(_rows(run)) == 3
 
 
+def test_resume_records_the_value_an_older_config_was_read_with():
+    """A run saved before a recipe key existed was read with that key's fallback; a resume
+    that sets the key records that fallback as the old value, not None."""
+    from omegaconf import OmegaConf
+
+    from tsloco.config import compose
+    from tsloco.training.resume import applied_value, resumed_config
+
+    given = compose("train", ["gains.xd_ref_swing=[1.0]", "env.init_joint_vel=reference",
+                              "ppo.learning_rate_steps=[[1000,1e-4]]"])
+    saved = OmegaConf.create(OmegaConf.to_container(compose("train", []), resolve=True))  # as a run's file
+    for key in ("gains.xd_ref_swing", "env.init_joint_vel", "ppo.learning_rate_steps"):
+        group, name = key.split(".")
+        del saved[group][name]
+    assert applied_value(saved, "env.init_joint_vel") == "zero"  # what config.env_config reads for old runs
+    cfg, changed = resumed_config(saved, given, ["gains.xd_ref_swing", "env.init_joint_vel",
+                                                 "ppo.learning_rate_steps", "env.max_tilt_deg"])
+    assert changed == {"gains.xd_ref_swing": [[0.0], [1.0]], "env.init_joint_vel": ["zero", "reference"],
+                       "ppo.learning_rate_steps": [[], [[1000, 1e-4]]]}
+    assert OmegaConf.select(cfg, "gains.xd_ref_swing") == [1.0]
+
+
 def _start(args, run, tmp_path):
     return subprocess.Popen([sys.executable, "-m", "tsloco.train", *TINY, "train.iterations=1000", *args,
                              f"hydra.run.dir={run}"], cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,

@@ -14,9 +14,9 @@ from __future__ import annotations
 
 import os
 
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig, ListConfig, OmegaConf
 
-from tsloco.config import ConfigError
+from tsloco.config import ConfigError, env_config
 
 RESUME_KEYS = ("train.iterations", "train.save_every_min", "train.save_interval", "train.torch_threads",
                "env.workers", "ppo.learning_rate", "ppo.schedule", "ppo.learning_rate_steps", "env.init_joint_vel",
@@ -39,6 +39,30 @@ def override_keys(overrides) -> list[str]:
     return keys
 
 
+def _py(value):
+    return OmegaConf.to_container(value, resolve=True) if isinstance(value, (DictConfig, ListConfig)) else value
+
+
+def applied_value(cfg: DictConfig, key: str):
+    """The value ``key`` had in the run configuration ``cfg``, also where ``cfg`` was saved
+    before the key existed: then the value the run was read with (``env.*`` through
+    :func:`tsloco.config.env_config`, ``gains.*`` the paper's gains, ``ppo.learning_rate_steps`` none)."""
+    absent = object()
+    value = OmegaConf.select(cfg, key, default=absent)
+    if value is not absent:
+        return _py(value)
+    group, name = key.split(".", 1)
+    if group == "env":
+        return getattr(env_config(cfg), name)
+    if group == "gains":
+        from tsloco.control.gains import Gains
+
+        return [float(v) for v in getattr(Gains.from_config(_py(cfg.get("gains"))), name)]
+    if key == "ppo.learning_rate_steps":
+        return []
+    return None
+
+
 def resumed_config(saved: DictConfig, given: DictConfig, keys) -> tuple[DictConfig, dict]:
     """``saved`` with the values of ``keys`` taken from ``given`` (the resume command's
     composed configuration), and the recipe keys whose value changed ({key: [old, new]}).
@@ -51,10 +75,10 @@ def resumed_config(saved: DictConfig, given: DictConfig, keys) -> tuple[DictConf
     changed = {}
     for k in dict.fromkeys(["train.iterations", "train.save_every_min", *keys]):
         new = OmegaConf.select(given, k)
-        old = OmegaConf.select(cfg, k)
+        old = applied_value(cfg, k) if k in RECIPE_KEYS else None
         OmegaConf.update(cfg, k, new, force_add=True)
-        if k in RECIPE_KEYS and old != new:
-            changed[k] = [old, new]
+        if k in RECIPE_KEYS and old != _py(new):
+            changed[k] = [old, _py(new)]
     return cfg, changed
 
 
