@@ -18,7 +18,12 @@ core (MuJoCo's own thread pool); ``train_samples_per_s_<action>`` runs a few
 iterations of the real training loop (``tsloco.train``'s environment, rsl-rl PPO with
 ``ppo=paper``, the default 32 envs on all cores, update included; median of the
 iterations after the first) with its collect / learn split; ``train_ratio_<action>``
-= training samples/s ÷ bare all-cores policy steps/s.
+= training samples/s ÷ bare all-cores policy steps/s. The states training visits
+(robots stepping, stumbling and falling) cost more physics than standing:
+``<action>_training_states_*`` run the loop on the training environment's envs from its
+initial states with actions drawn like the untrained policy's, and replay their controls
+bare from the same states on all cores (``_replay_drift_m``: the replay's largest
+final-position difference).
 
 ``--json`` prints one JSON object.
 """
@@ -208,6 +213,53 @@ def _bare_all_cores(loop: BatchLoop, ctrl: np.ndarray, n: int, threads: int, rep
     return n * STEPS / best
 
 
+def _training_states(action: str, threads: int, reps: int) -> dict:
+    """The loop and bare MuJoCo on training-like trajectories, all cores: the training
+    environment's envs from its initial states (random speed and phase), actions drawn
+    like the untrained policy's (N(0, e^log_std) clipped to [−1, 1]), ``STEPS`` policy
+    steps without resets (robots fall as early in training); the bare replay is
+    ``mujoco.rollout`` of the applied controls from the same states on ``threads`` threads."""
+    from tsloco.config import compose, make_env
+
+    cfg = compose("train", [f"action={action}", "log.rerun=false"])
+    env = make_env(cfg, seed=0)
+    loop, rng = env.loop, np.random.default_rng(0)
+    sigma = float(np.exp(float(cfg.action.log_std)))
+    residuals = [env.cfg.action_scale * np.clip(rng.normal(0.0, sigma, (env.num_envs, 10)), -1, 1)
+                 for _ in range(STEPS)]
+    start = [(d.qpos.copy(), d.qvel.copy(), float(loop.speed[e]), float(loop.phase[e]))
+             for e, d in enumerate(loop.datas)]
+
+    def restart():
+        for e, (q, v, speed, phase) in enumerate(start):
+            loop.reset(e, q, v, speed=speed, phase=phase)
+
+    restart()
+    m, spec = loop.m, mujoco.mjtState.mjSTATE_FULLPHYSICS
+    x0 = np.zeros((env.num_envs, mujoco.mj_stateSize(m, spec)))
+    for e, d in enumerate(loop.datas):
+        mujoco.mj_getState(m, d, x0[e], spec)
+    tau = np.concatenate([loop.run(r, TICKS, log=True)["tau"] for r in residuals], axis=1)
+    final = np.array([d.qpos.copy() for d in loop.datas])
+    u = np.zeros((env.num_envs, tau.shape[1], m.nu))
+    u[:, :, loop.idx.actuator] = tau / loop.idx.gear
+    datas = [mujoco.MjData(m) for _ in range(threads)]
+    best_loop = best_bare = np.inf
+    for _ in range(reps):
+        restart()
+        t = time.perf_counter()
+        for r in residuals:
+            loop.run(r, TICKS)
+        best_loop = min(best_loop, time.perf_counter() - t)
+        t = time.perf_counter()
+        state, _ = mujoco.rollout.rollout([m] * env.num_envs, datas, x0, u, persistent_pool=True)
+        best_bare = min(best_bare, time.perf_counter() - t)
+    drift = float(np.max(np.abs(state[:, -1, 1:1 + m.nq] - final)))
+    n = env.num_envs * STEPS
+    fallen = float(np.mean(final[:, 2] < 0.6))
+    return {"loop": n / best_loop, "bare": n / best_bare, "replay_drift": drift, "fallen": fallen}
+
+
 def _train_samples_per_s(action: str, iterations: int = 4, workers: int | None = None) -> dict:
     """Samples/s of the real training loop (env + policy + PPO update), iterations after the first."""
     import statistics
@@ -276,6 +328,12 @@ def run(reps: int = 5, envs: int = 32, threads: int | None = None, train: bool =
         if action == "task":
             out["bare_all_cores_steps_per_s"] = _bare_all_cores(loop, r["ctrl"], envs, threads, reps)
     out["bare_steps_per_s"] = out["bare_task_trajectory_steps_per_s"]
+    for action in ("task", "joint"):  # the states training visits cost more physics than standing
+        r = _training_states(action, threads, reps)
+        out[f"{action}_training_states_steps_per_s_all_cores"] = r["loop"]
+        out[f"bare_{action}_training_states_steps_per_s_all_cores"] = r["bare"]
+        out[f"{action}_training_states_ratio_all_cores"] = r["loop"] / r["bare"]
+        out[f"{action}_training_states_replay_drift_m"] = r["replay_drift"]
     if train:
         for action in ("task", "joint"):
             t = _train_samples_per_s(action)
@@ -324,6 +382,12 @@ def main(argv=None) -> None:
     tab.add_row(f"joint PD, {ac['num_envs']} envs on {ac['threads']} threads", f"{res['joint_steps_per_s_all_cores']:.0f}", "")
     allb = res["bare_all_cores_steps_per_s"]
     tab.add_row(f"bare MuJoCo, {ac['num_envs']} copies on {ac['threads']} threads", f"{allb:.0f}", "1 (all cores)")
+    for action in ("task", "joint"):
+        tab.add_row(f"bare MuJoCo, training-like {action} states, all cores",
+                    f"{res[f'bare_{action}_training_states_steps_per_s_all_cores']:.0f}", "1")
+        tab.add_row(f"{action}, training-like states, compiled loop, all cores",
+                    f"{res[f'{action}_training_states_steps_per_s_all_cores']:.0f}",
+                    f"{res[f'{action}_training_states_ratio_all_cores']:.2f}")
     for action in ("task", "joint"):
         if f"train_samples_per_s_{action}" in res:
             tab.add_row(f"training ({action}; collect {res[f'train_collect_s_{action}']:.1f} s + "

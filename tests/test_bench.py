@@ -1,0 +1,23 @@
+"""The benchmark's comparisons are like for like: the compiled loop's trajectories, replayed
+open loop by MuJoCo's own ``mujoco.rollout`` from the same states, end in the same states
+(so the loop does nothing to the simulation but set its controls)."""
+
+import numpy as np
+import pytest
+
+from tsloco import bench
+
+
+@pytest.mark.parametrize("action", ["task", "joint"])
+def test_training_like_trajectories_replay_bare_to_the_same_states(action):
+    r = bench._training_states(action, threads=2, reps=1)
+    assert r["replay_drift"] < 1e-9
+    assert r["loop"] > 0 and r["bare"] > 0
+
+
+def test_controlled_and_bare_pairs_share_the_trajectory():
+    from tsloco.sim.batch import BatchLoop
+
+    loop = BatchLoop(1, "task", threads=1, frame=bench.FRAME)
+    r = bench._controlled_vs_bare(loop, reps=2)  # raises if the replay diverges
+    assert np.isfinite(r["ratio"]) and r["ratio"] > 0
