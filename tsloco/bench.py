@@ -18,7 +18,9 @@ core (MuJoCo's own thread pool); ``train_samples_per_s_<action>`` runs a few
 iterations of the real training loop (``tsloco.train``'s environment, rsl-rl PPO with
 ``ppo=paper``, the default 32 envs on all cores, update included; median of the
 iterations after the first) with its collect / learn split; ``train_ratio_<action>``
-= training samples/s ÷ bare all-cores policy steps/s. The states training visits
+= training samples/s ÷ bare all-cores policy steps/s, the median over iterations of each
+iteration's samples/s against a bare replay timed right after it
+(``train_bare_all_cores_steps_per_s_<action>``: the median of those). The states training visits
 (robots stepping, stumbling and falling) cost more physics than standing:
 ``<action>_training_states_*`` run the loop on the training environment's envs from its
 initial states with actions drawn like the untrained policy's, and replay their controls
@@ -192,8 +194,9 @@ def _all_cores(action: str, n_envs: int, threads: int, reps: int) -> float:
     return STEPS * n_envs / best
 
 
-def _bare_all_cores(loop: BatchLoop, ctrl: np.ndarray, n: int, threads: int, reps: int) -> float:
-    """Bare MuJoCo on ``threads`` threads: ``n`` copies of the trajectory's open-loop controls."""
+def _bare_all_cores_timer(loop: BatchLoop, ctrl: np.ndarray, n: int, threads: int):
+    """A function returning bare MuJoCo's policy steps/s on ``threads`` threads for one
+    replay of ``n`` copies of the trajectory's open-loop controls."""
     m = loop.m
     datas = [mujoco.MjData(m) for _ in range(threads)]
     d = datas[0]
@@ -205,12 +208,13 @@ def _bare_all_cores(loop: BatchLoop, ctrl: np.ndarray, n: int, threads: int, rep
     u = np.zeros((n, len(ctrl), m.nu))
     u[:, :, loop.idx.actuator] = ctrl
     x0 = np.repeat(x0[None], n, axis=0)
-    best = np.inf
-    for _ in range(reps):
+
+    def timed() -> float:
         t = time.perf_counter()
         mujoco.rollout.rollout([m] * n, datas, x0, u, persistent_pool=True)
-        best = min(best, time.perf_counter() - t)
-    return n * STEPS / best
+        return n * STEPS / (time.perf_counter() - t)
+
+    return timed
 
 
 def _training_states(action: str, threads: int, reps: int) -> dict:
@@ -260,8 +264,12 @@ def _training_states(action: str, threads: int, reps: int) -> dict:
     return {"loop": n / best_loop, "bare": n / best_bare, "replay_drift": drift, "fallen": fallen}
 
 
-def _train_samples_per_s(action: str, iterations: int = 4, workers: int | None = None) -> dict:
-    """Samples/s of the real training loop (env + policy + PPO update), iterations after the first."""
+def _train_samples_per_s(action: str, iterations: int = 4, workers: int | None = None, bare=None) -> dict:
+    """Samples/s of the real training loop (env + policy + PPO update), median of the
+    iterations after the first. ``bare``: a function timing bare MuJoCo on all cores
+    (:func:`_bare_all_cores_timer`), called after every iteration; ``ratio`` is then the
+    median over iterations of samples/s ÷ that iteration's bare figure (paired, like the
+    one-core ratios: this machine's speed drifts between seconds)."""
     import statistics
     import tempfile
 
@@ -274,16 +282,23 @@ def _train_samples_per_s(action: str, iterations: int = 4, workers: int | None =
                             f"env.workers={'null' if workers is None else int(workers)}"])
     torch.set_num_threads(int(cfg.train.torch_threads))
     env = make_env(cfg)
+    paired = []
+    callbacks = [lambda runner, row: paired.append((row["samples_per_s"], bare()))] if bare else []
     with tempfile.TemporaryDirectory() as tmp:
-        runner = TslocoRunner(env, ppo_config(cfg, env.num_envs), tmp, save_every_min=0)
+        runner = TslocoRunner(env, ppo_config(cfg, env.num_envs), tmp, save_every_min=0, callbacks=callbacks)
         runner.learn(iterations)
         import pandas as pd
 
         df = pd.read_csv(os.path.join(tmp, "metrics.csv")).iloc[1:]
+        runner.callbacks = []
         breakdown = _profile_iteration(runner)
-    return {"samples_per_s": statistics.median(df["samples_per_s"]),
-            "collect_s": statistics.median(df["collect_time_s"]), "learn_s": statistics.median(df["learn_time_s"]),
-            "num_envs": int(cfg.env.num_envs), "iterations": iterations, "breakdown": breakdown}
+    out = {"samples_per_s": statistics.median(df["samples_per_s"]),
+           "collect_s": statistics.median(df["collect_time_s"]), "learn_s": statistics.median(df["learn_time_s"]),
+           "num_envs": int(cfg.env.num_envs), "iterations": iterations, "breakdown": breakdown}
+    if paired:
+        out["ratio"] = statistics.median(t / b for t, b in paired[1:])
+        out["bare"] = statistics.median(b for _, b in paired[1:])
+    return out
 
 
 # where one training iteration's time goes: (label, module file suffix, function name)
@@ -326,7 +341,8 @@ def run(reps: int = 5, envs: int = 32, threads: int | None = None, train: bool =
         out[f"{action}_ratio"] = r["ratio"]
         out[f"{action}_steps_per_s_all_cores"] = _all_cores(action, envs, threads, reps)
         if action == "task":
-            out["bare_all_cores_steps_per_s"] = _bare_all_cores(loop, r["ctrl"], envs, threads, reps)
+            bare_timer = _bare_all_cores_timer(loop, r["ctrl"], envs, threads)
+            out["bare_all_cores_steps_per_s"] = max(bare_timer() for _ in range(reps))
     out["bare_steps_per_s"] = out["bare_task_trajectory_steps_per_s"]
     for action in ("task", "joint"):  # the states training visits cost more physics than standing
         r = _training_states(action, threads, reps)
@@ -336,9 +352,10 @@ def run(reps: int = 5, envs: int = 32, threads: int | None = None, train: bool =
         out[f"{action}_training_states_replay_drift_m"] = r["replay_drift"]
     if train:
         for action in ("task", "joint"):
-            t = _train_samples_per_s(action)
+            t = _train_samples_per_s(action, bare=bare_timer)
             out[f"train_samples_per_s_{action}"] = t["samples_per_s"]
-            out[f"train_ratio_{action}"] = t["samples_per_s"] / out["bare_all_cores_steps_per_s"]
+            out[f"train_ratio_{action}"] = t["ratio"]
+            out[f"train_bare_all_cores_steps_per_s_{action}"] = t["bare"]
             out[f"train_collect_s_{action}"], out[f"train_learn_s_{action}"] = t["collect_s"], t["learn_s"]
             out[f"train_breakdown_s_{action}"] = t["breakdown"]
             for w in train_workers:
