@@ -289,9 +289,10 @@ def leg_task_dynamics_into(data, lay, work):
             gi = subtree_mass[b] * 9.81 * (a[0] * (com[b, 1] - o[1]) - a[1] * (com[b, 0] - o[0]))
             for u in range(nt):
                 G_leg[u] += Gam[i, u] * gi
-            for w in range(nt):
-                MG[i, w] = 0.0
-            for j in range(na):
+            for w in range(nt):  # Γ's task rows are the identity
+                adr = M_adr[k, i, w]
+                MG[i, w] = M[adr] if adr >= 0 else 0.0
+            for j in range(nt, na):
                 adr = M_adr[k, i, j]
                 if adr >= 0:
                     mij = M[adr]
@@ -299,8 +300,8 @@ def leg_task_dynamics_into(data, lay, work):
                         MG[i, w] += mij * Gam[j, w]
         for u in range(nt):
             for w in range(u, nt):  # symmetric
-                m_uw = 0.0
-                for i in range(na):
+                m_uw = MG[u, w]
+                for i in range(nt, na):
                     m_uw += Gam[i, u] * MG[i, w]
                 M_leg[u, w] = m_uw
                 M_leg[w, u] = m_uw

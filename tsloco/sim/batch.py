@@ -234,7 +234,7 @@ class BatchLoop:
         self.idx = RobotIndex.from_model(self.m)
         self.frame = frame
         self.layout = LegLayout.from_model(self.m, frame)
-        self.gains = gains or Gains()
+        self.gains = gains or Gains()  # a property: replacing it refreshes the compiled copy
         self.act_cfg = actuator or ActuatorConfig()
         self.reference = reference or RefTable.standing(self.m)
         self.dt = float(self.m.opt.timestep)
@@ -255,8 +255,20 @@ class BatchLoop:
         self.motors = MotorIndex(self.idx.motor_qpos.astype(np.int64), self.idx.motor_dof.astype(np.int64),
                                  self.idx.grf_sensor_adr.astype(np.int64))
         self.features = np.zeros((n_envs, N_FEATURES))
+        self._no_logs = self._logs(1, on=False)  # never written: reused by every run without logs
         for e in range(n_envs):
             self.reset(e)
+
+    @property
+    def gains(self) -> Gains:
+        """The controller gains; assign a new :class:`Gains` to change them (the compiled
+        loop's :class:`ControlGains` copy is made on assignment, not every step)."""
+        return self._gains
+
+    @gains.setter
+    def gains(self, gains: Gains) -> None:
+        self._gains = gains
+        self._control_gains = ControlGains.from_gains(gains)
 
     def reset(self, e: int, qpos=None, qvel=None, speed: float = 0.0, phase: float = 0.0) -> None:
         d = self.datas[e]
@@ -272,6 +284,12 @@ class BatchLoop:
         self.period[e] = self.reference.period(speed)
         self.alive[e] = True
 
+    def _logs(self, T: int, on: bool = True) -> TickLogs:
+        m, n = self.m, self.n
+        return TickLogs(on, np.zeros((n, T, 10)), np.zeros((n, T, 6)), np.zeros((n, T, 6)),
+                        np.zeros((n, T, m.nq)), np.zeros((n, T, m.nv)), np.zeros((n, T, 6)),
+                        np.zeros((n, T, self.reference.table.shape[2])))
+
     def run(self, residual: np.ndarray | None = None, n_ticks: int = 50, log: bool = False,
             swing_height: float = 0.15, swing_vel_weight: bool = False):
         """Advance all live simulations ``n_ticks`` with the residual held.
@@ -286,13 +304,10 @@ class BatchLoop:
         """
         if residual is not None:
             self.residual[:] = residual
-        T, m, n = (n_ticks if log else 1), self.m, self.n
-        logs = TickLogs(bool(log), np.zeros((n, T, 10)), np.zeros((n, T, 6)), np.zeros((n, T, 6)),
-                        np.zeros((n, T, m.nq)), np.zeros((n, T, m.nv)), np.zeros((n, T, 6)),
-                        np.zeros((n, T, self.reference.table.shape[2])))
+        logs = self._logs(n_ticks) if log else self._no_logs
         numba.set_num_threads(min(self.threads, numba.config.NUMBA_NUM_THREADS))
         _run(n_ticks, self.sims, self.cmd, self.reference.table, self.reference.speeds, self.dt,
-             ControlGains.from_gains(self.gains), self.actuators, self.delay, self.motors, self.layout,
+             self._control_gains, self.actuators, self.delay, self.motors, self.layout,
              self.features, TickSumOptions(float(swing_height), bool(swing_vel_weight)), logs,
              self.action == "task")
         if log:
