@@ -140,8 +140,10 @@ def test_lambda_is_the_leg_operational_inertia(robot, rng):
 
 def test_small_linear_algebra_against_numpy(rng):
     """The loop's allocation-free Cholesky solve, 3 × 3 inverse, least-squares dependent map
-    and Λ = (J M⁻¹ Jᵀ)⁻¹, against numpy's LAPACK on random well-conditioned inputs."""
-    from tsloco.dynamics.linalg import dependent_map, inv3, leg_operational_space, spd_solve
+    and Λ = (J M⁻¹ Jᵀ)⁻¹ (the ``_into`` forms the 2 kHz kernel calls, and their allocating
+    wrappers), against numpy's LAPACK on random well-conditioned inputs."""
+    from tsloco.dynamics.linalg import (dep_work, dependent_map, dependent_map_into, inv3, leg_operational_space,
+                                        spd_solve)
 
     for _ in range(20):
         n = int(rng.integers(2, 9))
@@ -153,6 +155,9 @@ def test_small_linear_algebra_against_numpy(rng):
         Jc = rng.normal(size=(6, 8))  # 6 closure rows, 3 independent + 5 dependent dofs
         X = np.linalg.lstsq(Jc[:, 3:], -Jc[:, :3], rcond=None)[0]
         np.testing.assert_allclose(dependent_map(Jc[:, 3:], Jc[:, :3]), X, rtol=1e-9, atol=1e-12)
+        out = np.full((5, 3), np.nan)
+        dependent_map_into(Jc, 3, out, dep_work(5, 3))  # the kernel's form: Jc = [B | A] in one array
+        np.testing.assert_allclose(out, X, rtol=1e-9, atol=1e-12)
         J, M3, G = rng.normal(size=(3, 3)) + 2 * np.eye(3), A[:3, :3] if n >= 3 else np.eye(3), rng.normal(size=3)
         Lam, g = leg_operational_space(J, M3, G)
         Lam_np = np.linalg.inv(J @ np.linalg.solve(M3, J.T))

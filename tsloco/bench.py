@@ -127,17 +127,19 @@ def _pinocchio(seconds_steps: int = 4) -> float:
 
 def _python_loop_compiled_controller(steps: int = 10) -> float:
     """The alternative to the whole-loop kernel: a Python loop per tick calling the same
-    compiled controller (``controller_torque``) between ``mj_step1`` and ``mj_step2``."""
+    compiled controller (``controller_torque_into``, one workspace) between ``mj_step1`` and
+    ``mj_step2``."""
     from tsloco.control.gains import Gains
     from tsloco.sim.actuator import actuate
-    from tsloco.control.laws import ControlGains, controller_torque
+    from tsloco.control.laws import ControlGains, controller_torque_into, controller_work
     from tsloco.dynamics.mujoco_compiled import LegLayout, MjArrays
     from tsloco.references.table import RefTable
     from tsloco.sim.single import CassieSim
 
     sim = CassieSim("floor")
     m, d, idx, g = sim.m, sim.d, sim.idx, Gains()
-    lay, gains = LegLayout.from_model(m), ControlGains.from_gains(g)
+    lay, gains = LegLayout.from_model(m, FRAME), ControlGains.from_gains(g)
+    work = controller_work(lay)
     row = RefTable.standing(m).evaluate(0.0, 0.0)
     data = MjArrays.of(d)
     res = np.zeros(10)
@@ -147,8 +149,8 @@ def _python_loop_compiled_controller(steps: int = 10) -> float:
         nonlocal head
         mujoco.mj_step1(m, d)
         q, qd = d.qpos[idx.motor_qpos], d.qvel[idx.motor_dof]
-        tau, _, _ = controller_torque(True, q, qd, row, res, data, lay, gains)
-        applied, head = actuate(tau, qd, idx.torque_limit, idx.max_speed, buf, head, True)
+        controller_torque_into(True, q, qd, row, res, data, lay, gains, work)
+        applied, head = actuate(work.tau, qd, idx.torque_limit, idx.max_speed, buf, head, True)
         d.ctrl[idx.actuator] = applied / idx.gear
         mujoco.mj_step2(m, d)
 
@@ -225,7 +227,7 @@ def _training_states(action: str, threads: int, reps: int) -> dict:
     ``mujoco.rollout`` of the applied controls from the same states on ``threads`` threads."""
     from tsloco.config import compose, make_env
 
-    cfg = compose("train", [f"action={action}", "log.rerun=false"])
+    cfg = compose("train", [f"action={action}", "log.rerun=false", f"env.workers={int(threads)}"])
     env = make_env(cfg, seed=0)
     loop, rng = env.loop, np.random.default_rng(0)
     sigma = float(np.exp(float(cfg.action.log_std)))
@@ -296,8 +298,9 @@ def _train_samples_per_s(action: str, iterations: int = 4, workers: int | None =
            "collect_s": statistics.median(df["collect_time_s"]), "learn_s": statistics.median(df["learn_time_s"]),
            "num_envs": int(cfg.env.num_envs), "iterations": iterations, "breakdown": breakdown}
     if paired:
-        out["ratio"] = statistics.median(t / b for t, b in paired[1:])
-        out["bare"] = statistics.median(b for _, b in paired[1:])
+        later = paired[1:] or paired  # the first iteration compiles and warms up
+        out["ratio"] = statistics.median(t / b for t, b in later)
+        out["bare"] = statistics.median(b for _, b in later)
     return out
 
 
@@ -350,6 +353,7 @@ def run(reps: int = 5, envs: int = 32, threads: int | None = None, train: bool =
         out[f"bare_{action}_training_states_steps_per_s_all_cores"] = r["bare"]
         out[f"{action}_training_states_ratio_all_cores"] = r["loop"] / r["bare"]
         out[f"{action}_training_states_replay_drift_m"] = r["replay_drift"]
+        out[f"{action}_training_states_fallen"] = r["fallen"]  # pelvis below 0.6 m at the end
     if train:
         for action in ("task", "joint"):
             t = _train_samples_per_s(action, bare=bare_timer)
@@ -370,7 +374,7 @@ def run(reps: int = 5, envs: int = 32, threads: int | None = None, train: bool =
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description="Substep-loop throughput vs bare MuJoCo (policy steps/s).")
     ap.add_argument("--json", action="store_true", help="print one JSON object")
-    ap.add_argument("--reps", type=int, default=5, help="timing repetitions (best is kept)")
+    ap.add_argument("--reps", type=int, default=5, help="timing repetitions (steps/s: the best; ratios: the median over alternating pairs)")
     ap.add_argument("--envs", type=int, default=32, help="environments for the all-cores figure")
     ap.add_argument("--threads", type=int, default=None, help="threads for the all-cores figure")
     ap.add_argument("--no-train", action="store_true", help="skip the training-loop figures (~1 min)")

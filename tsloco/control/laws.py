@@ -2,8 +2,8 @@
 
 Paper, "Task-space controller (2 kHz)" and "Joint-space baseline". These functions
 take plain arrays, so the Python controllers (either dynamics backend) and the
-whole-loop substep kernel (:mod:`tsloco.sim.batch`, through :func:`controller_torque`)
-run the very same code.
+whole-loop substep kernel (:mod:`tsloco.sim.batch`, through :func:`controller_torque_into`
+with a per-simulation workspace) run the very same code.
 
 Per leg, in the task-space frame (``action.frame``: pelvis or heading; conventions.md
 "Forces and signs"):

@@ -89,6 +89,7 @@ class DepWork(NamedTuple):
 
 @njit(cache=True)
 def dep_work(nd, nt):
+    """A :class:`DepWork` for nd dependent and nt independent dofs."""
     return DepWork(np.empty((nd, nd)), np.empty((nd, nt)), np.empty((nd, nd)), np.empty((nd, nt)))
 
 
@@ -115,7 +116,7 @@ def dependent_map_into(Jc, nt, out, work):
 
 @njit(cache=True)
 def inv3_into(A, R):
-    """R = A⁻¹ for a 3 × 3 matrix, by cofactors."""
+    """R = A⁻¹ for a 3 × 3 matrix, by cofactors (R must not be A)."""
     c00 = A[1, 1] * A[2, 2] - A[1, 2] * A[2, 1]
     c01 = A[1, 2] * A[2, 0] - A[1, 0] * A[2, 2]
     c02 = A[1, 0] * A[2, 1] - A[1, 1] * A[2, 0]
@@ -151,6 +152,7 @@ class OpSpaceWork(NamedTuple):
 
 @njit(cache=True)
 def op_space_work():
+    """An :class:`OpSpaceWork`."""
     return OpSpaceWork(np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3)), np.empty(3))
 
 

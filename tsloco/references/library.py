@@ -9,7 +9,7 @@ model's m·g at load; φ ∈ [0, 1] per leg with linear ramps of width ``phi_ram
 (fraction of the cycle) centred on each touchdown and lift-off.
 
 Storage: ``table`` (n_speeds × n_phase × n_channels) on a uniform speed grid and the
-uniform phase grid ``phase_grid[j] = j / n_phase``. :func:`interpolate` (compiled) is
+uniform phase grid ``phase_grid[j] = j / n_phase``. :func:`interpolate_into` (compiled) is
 the one interpolation rule, bilinear in speed (clamped to the grid) and in wrap-around
 phase: the 2 kHz kernel calls it per tick on the same table (:mod:`tsloco.references.table`),
 and :meth:`ReferenceLibrary.evaluate` at many points through :func:`interpolate_many`.
@@ -61,7 +61,7 @@ def channel_names() -> list[str]:
     return names
 
 
-# --- interpolation: the one rule, compiled; the 2 kHz kernel calls it per tick -------
+# --- interpolation: the one rule, compiled; the 2 kHz kernel calls interpolate_into per tick
 @njit(cache=True)
 def interpolate(table, speeds, v, phase):
     """Channels (n_channels,) at speed ``v`` and ``phase`` (scalars):
@@ -101,7 +101,7 @@ def interpolate_into(table, speeds, v, phase, out):
 @njit(cache=True)
 def _interpolate_points(table, speeds, v, phase, out):
     for k in range(v.shape[0]):
-        out[k] = interpolate(table, speeds, v[k], phase[k])
+        interpolate_into(table, speeds, v[k], phase[k], out[k])
 
 
 def interpolate_many(table: np.ndarray, speeds: np.ndarray, v, phase) -> np.ndarray:

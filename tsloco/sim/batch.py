@@ -14,7 +14,7 @@ Per tick and simulation:
 1. ``mj_step1`` (kinematics, mass matrix, …);
 2. reference at the current phase (x_ref, F_ref, φ, q_ref) from the
    :class:`~tsloco.references.table.RefTable`, advanced by dt / period(v_cmd);
-3. the controller (:func:`tsloco.control.laws.controller_torque`): task space
+3. the controller (:func:`tsloco.control.laws.controller_torque_into`): task space
    x_target = x_ref + residual[0:6], θ_target = θ_neutral + residual[6:10],
    τ = τ_ID + τ_orient; joint space τ = K_P (q_ref + residual − q) − K_D q̇;
 4. the actuator model (clip, delay line, torque–speed curve) → ``ctrl``;
@@ -141,7 +141,9 @@ def _run(n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, motors,
          logs, task):
     # arrays written inside the prange are unpacked here, outside it: numba 0.68 silently
     # drops element writes made through a NamedTuple's array attribute inside a prange
-    # (tests/test_env.py replays the delay line and phase against the Python path)
+    # (tests/test_env.py replays the delay line and phase against the Python path); the
+    # per-simulation workspaces made inside it are written only by the functions it calls,
+    # which is not affected
     phase, alive, heads = cmd.phase, cmd.alive, delay.heads
     log_on, log_tau, log_x, log_x_target, log_qpos, log_qvel, log_grf, log_ref = logs
     dims = sims.dims
@@ -157,7 +159,8 @@ def _run(n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, motors,
         qacc = numba.carray(as_ptr(f[QACC]), (nv,))
         site_xmat = numba.carray(as_ptr(f[SITE_XMAT]), (nsite, 9))
         sensordata = numba.carray(as_ptr(f[SENSORDATA]), (dims[NSENSORDATA],))
-        data = MjArrays(qpos, qvel, numba.carray(as_ptr(f[MASS]), (dims[NM],)), numba.carray(as_ptr(f[XPOS]), (nbody, 3)),
+        data = MjArrays(qpos, qvel, numba.carray(as_ptr(f[MASS]), (dims[NM],)),
+                        numba.carray(as_ptr(f[XPOS]), (nbody, 3)),
                         numba.carray(as_ptr(f[XMAT]), (nbody, 9)),
                         numba.carray(as_ptr(f[XANCHOR]), (njnt, 3)),
                         numba.carray(as_ptr(f[XAXIS]), (njnt, 3)), site_xpos,
@@ -261,8 +264,9 @@ class BatchLoop:
 
     @property
     def gains(self) -> Gains:
-        """The controller gains; assign a new :class:`Gains` to change them (the compiled
-        loop's :class:`ControlGains` copy is made on assignment, not every step)."""
+        """The controller gains. To change them assign a new :class:`Gains`: the compiled
+        loop's :class:`ControlGains` copy is made on assignment, not every step, so a field
+        changed in place is not seen."""
         return self._gains
 
     @gains.setter
