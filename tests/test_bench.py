@@ -21,3 +21,13 @@ def test_controlled_and_bare_pairs_share_the_trajectory():
     loop = BatchLoop(1, "task", threads=1, frame=bench.FRAME)
     r = bench._controlled_vs_bare(loop, reps=2)  # raises if the replay diverges
     assert np.isfinite(r["ratio"]) and r["ratio"] > 0
+
+
+def test_repeated_runs_report_medians_and_ranges():
+    runs = [{"task_ratio": 0.7, "bare": 1000.0, "all_cores": {"threads": 2}, "parts": {"a": 1.0}},
+            {"task_ratio": 0.9, "bare": 1200.0, "all_cores": {"threads": 2}, "parts": {"a": 3.0}},
+            {"task_ratio": 0.8, "bare": 900.0, "all_cores": {"threads": 2}, "parts": {"a": 2.0}}]
+    s = bench.summarize(runs)
+    assert s["task_ratio"] == 0.8 and s["bare"] == 1000.0 and s["parts"] == {"a": 2.0}
+    assert s["all_cores"] == {"threads": 2} and s["range"]["bare"] == [900.0, 1200.0]
+    assert s["runs"] == runs and bench.summarize(runs[:1]) == runs[0]

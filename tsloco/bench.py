@@ -27,7 +27,8 @@ initial states with actions drawn like the untrained policy's, and replay their 
 bare from the same states on all cores (``_replay_drift_m``: the replay's largest
 final-position difference).
 
-``--json`` prints one JSON object.
+``--json`` prints one JSON object. ``--runs N`` repeats everything N times and reports
+the medians (with ``range`` and ``runs`` in the JSON).
 """
 
 from __future__ import annotations
@@ -371,6 +372,29 @@ def run(reps: int = 5, envs: int = 32, threads: int | None = None, train: bool =
     return out
 
 
+def summarize(results: list[dict]) -> dict:
+    """The median of every figure over repeated :func:`run` results (nested dicts per
+    key), with ``range``: {key: [min, max]} of the top-level figures and ``runs``: the
+    results themselves. One result is returned as it is."""
+    import statistics
+
+    if len(results) == 1:
+        return results[0]
+
+    def med(values):
+        if isinstance(values[0], dict):
+            return {k: med([v[k] for v in values]) for k in values[0]}
+        if isinstance(values[0], (int, float)) and not isinstance(values[0], bool):
+            return statistics.median(values)
+        return values[0]
+
+    out = med(results)
+    out["range"] = {k: [min(r[k] for r in results), max(r[k] for r in results)] for k, v in results[0].items()
+                    if isinstance(v, float)}
+    out["runs"] = results
+    return out
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description="Substep-loop throughput vs bare MuJoCo (policy steps/s).")
     ap.add_argument("--json", action="store_true", help="print one JSON object")
@@ -380,8 +404,14 @@ def main(argv=None) -> None:
     ap.add_argument("--no-train", action="store_true", help="skip the training-loop figures (~1 min)")
     ap.add_argument("--train-workers", type=int, nargs="*", default=[],
                     help="also time training with these env.workers (e.g. 1: one of two runs side by side)")
+    ap.add_argument("--runs", type=int, default=1,
+                    help="repeat the whole benchmark and report medians (and the range in --json): this "
+                         "machine's speed drifts by tens of percent between runs")
     args = ap.parse_args(argv)
-    res = run(args.reps, args.envs, args.threads, train=not args.no_train, train_workers=args.train_workers)
+    if args.runs < 1:
+        ap.error("--runs must be >= 1")
+    res = summarize([run(args.reps, args.envs, args.threads, train=not args.no_train,
+                         train_workers=args.train_workers) for _ in range(args.runs)])
     if args.json:
         print(json.dumps(res))
         return
