@@ -69,15 +69,21 @@ def _time_controlled(loop: BatchLoop, final: np.ndarray) -> float:
     return dt
 
 
-def _bare_replay(loop: BatchLoop, ctrl: np.ndarray, final: np.ndarray):
-    """A function timing ``mujoco.rollout`` replaying the controls from the same state (s)."""
-    m = loop.m
-    d = mujoco.MjData(m)
+def _keyframe_state(m: mujoco.MjModel, d: mujoco.MjData) -> np.ndarray:
+    """``d`` reset to the keyframe (the benchmark trajectory's start) and its full physics state."""
     mujoco.mj_resetDataKeyframe(m, d, 0)
     mujoco.mj_forward(m, d)
     spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
     x0 = np.zeros(mujoco.mj_stateSize(m, spec))
     mujoco.mj_getState(m, d, x0, spec)
+    return x0
+
+
+def _bare_replay(loop: BatchLoop, ctrl: np.ndarray, final: np.ndarray):
+    """A function timing ``mujoco.rollout`` replaying the controls from the same state (s)."""
+    m = loop.m
+    d = mujoco.MjData(m)
+    x0 = _keyframe_state(m, d)
     u = np.zeros((1, len(ctrl), m.nu))
     u[0][:, loop.idx.actuator] = ctrl
 
@@ -202,12 +208,7 @@ def _bare_all_cores_timer(loop: BatchLoop, ctrl: np.ndarray, n: int, threads: in
     replay of ``n`` copies of the trajectory's open-loop controls."""
     m = loop.m
     datas = [mujoco.MjData(m) for _ in range(threads)]
-    d = datas[0]
-    mujoco.mj_resetDataKeyframe(m, d, 0)
-    mujoco.mj_forward(m, d)
-    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
-    x0 = np.zeros(mujoco.mj_stateSize(m, spec))
-    mujoco.mj_getState(m, d, x0, spec)
+    x0 = _keyframe_state(m, datas[0])
     u = np.zeros((n, len(ctrl), m.nu))
     u[:, :, loop.idx.actuator] = ctrl
     x0 = np.repeat(x0[None], n, axis=0)
