@@ -225,6 +225,38 @@ def test_initial_states_start_the_stance_foot_at_rest_only_with_reference_joint_
     assert checked >= 20
 
 
+def test_compiled_loop_closure_matches_the_python_closure(robot):
+    """The initial states' compiled closure (Gauss–Newton per leg, mj_integratePos)
+    reaches the configuration the generic Python ``close_loops`` reaches, and its
+    dependent velocities are ``velocity_map``'s (Jc v = 0); far from feasible it raises."""
+    from tsloco.dynamics.closure import LoopClosureError
+    from tsloco.dynamics.core import Partition, velocity_map
+    from tsloco.dynamics.mujoco_backend import close_loops_mujoco, loop_equalities, loop_residual
+    from tsloco.dynamics.mujoco_closure import LoopCloser
+    from tsloco.robot.state import RobotIndex
+
+    part, idx, eqs = Partition.from_model(robot), RobotIndex.from_model(robot), loop_equalities(robot)
+    known = np.setdiff1d(np.arange(robot.nv), part.dep)
+    closer, d, rng = LoopCloser(robot), mujoco.MjData(robot), np.random.default_rng(3)
+    for _ in range(8):
+        q = robot.key_qpos[0].copy()
+        q[idx.motor_qpos] += rng.uniform(-0.25, 0.25, 10)  # motor angles away from home
+        expect = close_loops_mujoco(robot, q, part.dep, tol=1e-12)
+        got = closer.close(q)
+        np.testing.assert_allclose(got, expect, rtol=0, atol=1e-9)
+        d.qpos[:] = got
+        mujoco.mj_kinematics(robot, d)
+        mujoco.mj_comPos(robot, d)
+        c, Jc = loop_residual(robot, d, eqs)
+        assert np.abs(c).max() < 1e-10
+        v = rng.normal(size=robot.nv)
+        expect_v = v.copy()
+        expect_v[part.dep] = (velocity_map(Jc, known, part.dep, robot.nv) @ v[known])[part.dep]
+        np.testing.assert_allclose(closer.dependent_velocity(v), expect_v, rtol=0, atol=1e-9)
+    with pytest.raises(LoopClosureError, match="loop residual"):
+        LoopCloser(robot, tol=1e-30).close(q)
+
+
 def test_runs_saved_before_init_joint_vel_keep_joints_at_rest():
     from omegaconf import OmegaConf
 

@@ -23,8 +23,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from tsloco.dynamics.core import Partition, velocity_map
-from tsloco.dynamics.mujoco_backend import close_loops_mujoco, loop_equalities, loop_residual
+from tsloco.dynamics.mujoco_closure import LoopCloser
 from tsloco.references.library import SLICES
 from tsloco.references.table import BASE_VX, BASE_VZ, Q_MOTOR, RefTable
 from tsloco.robot.state import RobotIndex
@@ -40,7 +39,6 @@ class InitialStates:
         self.m, self.ref = m, reference
         self.d = mujoco.MjData(m)
         self.idx = RobotIndex.from_model(m)
-        self.part = Partition.from_model(m)
         self.vel_std = np.asarray(base_vel_std, float)
         if self.vel_std.shape != (6,) or np.any(self.vel_std < 0):
             raise ValueError("env.init_base_vel_std must be 6 non-negative numbers (vx vy vz wx wy wz)")
@@ -48,21 +46,18 @@ class InitialStates:
             raise ValueError(f"unknown env.init_joint_vel {joint_vel!r}; valid: {', '.join(INIT_JOINT_VEL)}")
         self.on_floor, self.joint_vel = on_floor, joint_vel
         self.q_home = m.key_qpos[0].copy()
-        self.loops = loop_equalities(m)
-        self.known = np.setdiff1d(np.arange(m.nv), self.part.dep)
+        self.closer = LoopCloser(m, tol=1e-10, data=self.d)  # compiled: no Python per Newton step
 
     def sample(self, speed: float, phase: float, rng: np.random.Generator):
         """(qpos, qvel) for an episode starting at ``phase`` with command ``speed``."""
         row = self.ref.evaluate(speed, phase)
         q = self.q_home.copy()
         q[self.idx.motor_qpos] = row[Q_MOTOR]
-        q = close_loops_mujoco(self.m, q, self.part.dep, tol=1e-10, data=self.d)
+        q = self.closer.close(q)  # self.d now holds q, kinematics current (the soles' heights)
         d, v = self.d, np.zeros(self.m.nv)
-        d.qpos[:] = q
-        mujoco.mj_kinematics(self.m, d)  # at q: the loop Jacobian and the soles' heights
         if self.joint_vel == "reference":
             v[self.idx.motor_dof] = self._motor_velocity(speed, phase)
-            self._fill_loop_velocity(v)
+            v = self.closer.dependent_velocity(v)  # the loop dofs from Jc v = 0
         if self.on_floor:
             q[2] -= d.site_xpos[self.idx.foot_site, 2].min()
             vy = row[BASE_VY] if self.joint_vel == "reference" else 0.0
@@ -75,10 +70,3 @@ class InitialStates:
         after = self.ref.evaluate(speed, (phase + h) % 1.0)[Q_MOTOR]
         before = self.ref.evaluate(speed, (phase - h) % 1.0)[Q_MOTOR]
         return (after - before) / (2.0 * h * self.ref.period(speed))
-
-    def _fill_loop_velocity(self, v: np.ndarray) -> None:
-        """The loop-dependent dofs of ``v`` from Jc v = 0 (springs and the rest as given);
-        ``self.d`` holds the kinematics of the state."""
-        mujoco.mj_comPos(self.m, self.d)  # mj_jac needs cdof
-        _, Jc = loop_residual(self.m, self.d, self.loops)
-        v[:] = velocity_map(Jc, self.known, self.part.dep, self.m.nv) @ v[self.known]

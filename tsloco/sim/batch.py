@@ -23,19 +23,16 @@ Per tick and simulation:
 
 from __future__ import annotations
 
-import os
 from typing import NamedTuple
 
-import llvmlite.binding
 import mujoco
 import numba
 import numpy as np
 from numba import njit, prange
-from numba.core import types
-from numba.extending import intrinsic
 
 from tsloco.control.gains import Gains
 from tsloco.control.laws import ControlGains, controller_torque_into, controller_work
+from tsloco.dynamics.libmujoco import OBJ_SITE, as_ptr, mj_kinematics, mj_objectVelocity, mj_step1, mj_step2
 from tsloco.dynamics.mujoco_compiled import LegLayout, MjArrays
 from tsloco.references.library import interpolate_into
 from tsloco.references.table import RefTable
@@ -45,37 +42,6 @@ from tsloco.sim.actuator import ActuatorArrays, ActuatorConfig, actuate_into
 from tsloco.sim.tick_sums import N_FEATURES, TickSumOptions, accumulate_features, add_grf
 
 ACTIONS = ("task", "joint")
-
-
-def _load_libmujoco() -> None:
-    """Make libmujoco's symbols visible to numba-compiled code (by name, so cacheable)."""
-    folder = os.path.dirname(mujoco.__file__)
-    name = sorted(f for f in os.listdir(folder) if f.startswith("libmujoco.so"))
-    if not name:
-        raise RuntimeError(f"libmujoco.so not found in {folder}")
-    llvmlite.binding.load_library_permanently(os.path.join(folder, name[-1]))
-
-
-_load_libmujoco()
-# pointers are passed as integers (same ABI as mjModel* / mjData* / mjtNum*)
-_mj_step1 = types.ExternalFunction("mj_step1", types.void(types.intp, types.intp))
-_mj_step2 = types.ExternalFunction("mj_step2", types.void(types.intp, types.intp))
-_mj_kinematics = types.ExternalFunction("mj_kinematics", types.void(types.intp, types.intp))
-# mj_objectVelocity(m, d, objtype, objid, res[6], flg_local)
-_mj_objectVelocity = types.ExternalFunction(
-    "mj_objectVelocity", types.void(types.intp, types.intp, types.intc, types.intc, types.intp, types.intc))
-_OBJ_SITE = int(mujoco.mjtObj.mjOBJ_SITE)
-
-
-@intrinsic
-def as_ptr(typingctx, addr):
-    """int address → float64* (for numba.carray over mjData's own memory)."""
-    sig = types.CPointer(types.float64)(types.intp)
-
-    def codegen(context, builder, signature, args):
-        return builder.inttoptr(args[0], context.get_value_type(types.CPointer(types.float64)))
-
-    return sig, codegen
 
 
 # fields of mjData the kernel reads or writes, by address (stable: not in the arena)
@@ -176,13 +142,13 @@ def _run(n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, motors,
         applied = np.empty(10)
         work = controller_work(layout)  # everything the controller writes: no allocation per tick
         for t in range(n_ticks):
-            _mj_step1(m_ptr, d_ptr)
+            mj_step1(m_ptr, d_ptr)
             for i in range(10):
                 q[i] = qpos[motors.qpos[i]]
                 qd[i] = qvel[motors.dof[i]]
             interpolate_into(table, speeds, cmd.speed[e], phase[e], ref)
             for k in range(2):
-                _mj_objectVelocity(m_ptr, d_ptr, _OBJ_SITE, layout.foot_site[k], vel6.ctypes.data, 0)
+                mj_objectVelocity(m_ptr, d_ptr, OBJ_SITE, layout.foot_site[k], vel6.ctypes.data, 0)
                 site_vel[k] = vel6[3:6]
             accumulate_features(acc, qpos, qvel, qacc, site_xpos, site_xmat, site_vel, layout.foot_site,
                                 ref, opts)
@@ -198,7 +164,7 @@ def _run(n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, motors,
                 log_qvel[e, t] = qvel
                 log_ref[e, t] = ref
                 log_tau[e, t] = applied
-            _mj_step2(m_ptr, d_ptr)
+            mj_step2(m_ptr, d_ptr)
             add_grf(acc, sensordata, motors.grf_adr, grf)  # this step's GRF
             if log_on:
                 log_grf[e, t] = grf
@@ -210,7 +176,7 @@ def _run(n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, motors,
             if not ok:
                 alive[e] = False
                 break
-        _mj_kinematics(m_ptr, d_ptr)  # positions (sites) consistent with the final qpos
+        mj_kinematics(m_ptr, d_ptr)  # positions (sites) consistent with the final qpos
 
 
 class BatchLoop:
