@@ -197,6 +197,24 @@ def test_compiled_loop_reproduces_the_python_loop():
     np.testing.assert_allclose(ref_loop.datas[0].qpos, sim.d.qpos, atol=1e-8)
 
 
+def test_the_loop_turns_mujocos_stage_timers_off_and_they_can_come_back():
+    """The bindings' profiler clock costs 5–10 % of a step and nothing reads it: the loop
+    switches it off for the process; ``profiler_timers(True)`` brings it back."""
+    from tsloco.dynamics.libmujoco import profiler_timers
+
+    loop = BatchLoop(1, "joint", threads=1)
+    d = loop.datas[0]
+    loop.run(n_ticks=20)
+    assert d.timer.number.sum() > 0 and d.timer.duration.sum() == 0.0  # stages counted, not timed
+    profiler_timers(True)
+    try:
+        for _ in range(20):
+            mujoco.mj_step(loop.m, d)
+        assert d.timer.duration.sum() > 0.0
+    finally:
+        profiler_timers(False)
+
+
 def test_joint_pd_loop_matches_python_and_tracks_on_hung_robot():
     loop = BatchLoop(1, "joint", "hung", threads=1)
     q_ref = loop.reference.table[0, 0, Q_MOTOR]

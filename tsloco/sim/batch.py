@@ -32,7 +32,8 @@ from numba import njit, prange
 
 from tsloco.control.gains import Gains
 from tsloco.control.laws import ControlGains, controller_torque_into, controller_work
-from tsloco.dynamics.libmujoco import OBJ_SITE, as_ptr, mj_kinematics, mj_objectVelocity, mj_step1, mj_step2
+from tsloco.dynamics.libmujoco import (OBJ_SITE, as_ptr, mj_kinematics, mj_objectVelocity, mj_step1, mj_step2,
+                                      profiler_timers)
 from tsloco.dynamics.mujoco_compiled import LegLayout, MjArrays
 from tsloco.references.library import interpolate_into
 from tsloco.references.table import RefTable
@@ -196,6 +197,7 @@ class BatchLoop:
         if n_envs < 1:
             raise ValueError("n_envs must be >= 1")
         self.action = action
+        profiler_timers(False)  # MuJoCo's stage timers cost 5–10 % of a step; nothing reads them
         self.variant = SimVariant(variant) if isinstance(variant, str) else variant
         self.m = build_model(self.variant)
         self.datas = [mujoco.MjData(self.m) for _ in range(n_envs)]
