@@ -28,7 +28,8 @@ train:
   save_interval: 50    # checkpoint every this many iterations ...
   save_every_min: 10   # ... and at least every this many minutes (0 = off); SIGINT/SIGTERM save too
   device: cpu
-  torch_threads: 1
+  torch_threads: 1     # torch threads while collecting (the policy's forward passes between the 2 kHz steps)
+  update_threads: null # torch threads for the PPO update, when the envs' threads are idle; null = env.workers
 
 log:
   tensorboard: true

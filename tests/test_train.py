@@ -58,6 +58,7 @@ def test_same_seed_gives_identical_first_iteration(tmp_path):
     (["gains.kp_swing=[1,2]"], "kp_swing must have 3 entries"),
     (["ppo.schedule=sometimes"], "ppo.schedule must be fixed or adaptive"),
     (["log.rerun_rollout_every=-1"], "log.rerun_rollout_every must be >= 0"),
+    (["train.update_threads=0"], "train.update_threads must be >= 1 or null"),
     (["action.frame=world"], "unknown task-space frame 'world'; valid: heading, pelvis"),
     (["env.max_tilt_deg=0"], "env.max_tilt_deg must be in (0, 180] or null"),
     (["ppo.learning_rate_steps=[[100,1e-3],[50,1e-4]]"], "ppo.learning_rate_steps must be [[samples, rate], ...]"),

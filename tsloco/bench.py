@@ -281,6 +281,7 @@ def _train_samples_per_s(action: str, iterations: int = 4, workers: int | None =
 
     from tsloco.config import compose, make_env, ppo_config
     from tsloco.training.runner import TslocoRunner
+    from tsloco.training.train_run import update_threads
 
     cfg = compose("train", [f"action={action}", "log.rerun=false",
                             f"env.workers={'null' if workers is None else int(workers)}"])
@@ -289,7 +290,8 @@ def _train_samples_per_s(action: str, iterations: int = 4, workers: int | None =
     paired = []
     callbacks = [lambda runner, row: paired.append((row["samples_per_s"], bare()))] if bare else []
     with tempfile.TemporaryDirectory() as tmp:
-        runner = TslocoRunner(env, ppo_config(cfg, env.num_envs), tmp, save_every_min=0, callbacks=callbacks)
+        runner = TslocoRunner(env, ppo_config(cfg, env.num_envs), tmp, save_every_min=0, callbacks=callbacks,
+                              update_threads=update_threads(cfg, env))
         runner.learn(iterations)
         import pandas as pd
 

@@ -19,6 +19,7 @@ from omegaconf import DictConfig, ListConfig, OmegaConf
 from tsloco.config import ConfigError, env_config
 
 RESUME_KEYS = ("train.iterations", "train.save_every_min", "train.save_interval", "train.torch_threads",
+               "train.update_threads",
                "env.workers", "ppo.learning_rate", "ppo.schedule", "ppo.learning_rate_steps", "env.init_joint_vel",
                "env.max_tilt_deg", "gains.xd_ref_swing",
                "log.rerun_rollout_every", "log.rerun_rollout_speed", "log.rerun_hz")

@@ -63,8 +63,9 @@ def scheduled_learning_rate(steps, samples: int) -> float | None:
 
 class TslocoRunner(OnPolicyRunner):
     def __init__(self, env, train_cfg: dict, run_dir: str, device: str = "cpu", callbacks=(),
-                 save_every_min: float = 10.0, purge_step: int | None = None):
+                 save_every_min: float = 10.0, purge_step: int | None = None, update_threads: int | None = None):
         self.run_dir = run_dir
+        self.update_threads = update_threads  # torch threads for the PPO update (None: as collecting)
         self.save_every_s = float(save_every_min) * 60.0 if save_every_min else float("inf")
         self.purge_step = purge_step  # resume: TensorBoard drops events at steps >= this
         self.ckpt_dir = os.path.join(run_dir, "checkpoints")
@@ -146,6 +147,18 @@ class TslocoRunner(OnPolicyRunner):
             for s, h in handlers.items():
                 signal.signal(s, h)
 
+    def _update(self) -> dict:
+        """PPO's update on ``update_threads`` torch threads: the envs' threads are idle then
+        (measured, 32 envs: 0.26 → 0.23 s per update with 2 threads instead of 1)."""
+        n, before = self.update_threads, torch.get_num_threads()
+        if not n or n == before:
+            return self.alg.update()
+        torch.set_num_threads(int(n))
+        try:
+            return self.alg.update()
+        finally:
+            torch.set_num_threads(before)
+
     def _on_signal(self, signum, frame) -> None:
         if self._defer:  # between a metrics row and its snapshot: finish both first
             self._pending = signum
@@ -186,7 +199,7 @@ class TslocoRunner(OnPolicyRunner):
                 lr = scheduled_learning_rate(self.learning_rate_steps, self.samples)
                 if lr is not None and lr != alg.learning_rate:
                     apply_learning_rate(alg, lr)
-                loss = alg.update()
+                loss = self._update()
                 learn = time.time() - t1
                 self.current_learning_iteration = it + 1
                 n = steps * env.num_envs

@@ -25,6 +25,12 @@ def seed_everything(seed: int) -> None:
     torch.manual_seed(seed)
 
 
+def update_threads(cfg: DictConfig, env) -> int:
+    """``train.update_threads``, or the envs' threads (``env.workers``; all cores when null)."""
+    n = cfg.train.get("update_threads")  # checked by tsloco.config.build
+    return int(env.loop.threads) if n is None else int(n)
+
+
 def train(cfg: DictConfig) -> str:
     run_dir = HydraConfig.get().runtime.output_dir
     resumed, resume_it, changed = None, None, {}
@@ -44,7 +50,8 @@ def train(cfg: DictConfig) -> str:
     seed_everything(parts.seed)
     env = parts.make_env()
     runner = TslocoRunner(env, parts.ppo, run_dir, device=cfg.train.device,
-                          save_every_min=float(cfg.train.get("save_every_min", 10.0) or 0.0), purge_step=resume_it)
+                          save_every_min=float(cfg.train.get("save_every_min", 10.0) or 0.0), purge_step=resume_it,
+                          update_threads=update_threads(cfg, env))
     recorder = rerun_recorder(run_dir, cfg, resume_iteration=resume_it)
     if recorder is not None:
         runner.callbacks.append(recorder)
