@@ -257,6 +257,30 @@ def test_compiled_loop_closure_matches_the_python_closure(robot):
         LoopCloser(robot, tol=1e-30).close(q)
 
 
+def test_parallel_resets_write_the_sampled_initial_states():
+    """The environment's resets (all simulations at once, in parallel, then mj_forward)
+    put each simulation exactly in the state InitialStates.sample gives for its draws."""
+    from tsloco.config import compose, make_env
+
+    env = make_env(compose("train", ["action=joint", "env.num_envs=5", "env.workers=2"]), seed=4)
+    speeds, phases = [0.0, 0.4, 1.1, 1.7, 2.0], [0.05, 0.3, 0.55, 0.8, 0.99]
+    rng_state = env.rng.bit_generator.state
+    env.reset_all(speeds, phases)
+    replay = np.random.default_rng()
+    replay.bit_generator.state = rng_state
+    d = mujoco.MjData(env.loop.m)
+    for e in range(5):
+        q, v = env.init.sample(speeds[e], phases[e], replay)
+        d.qpos[:], d.qvel[:] = q, v
+        mujoco.mj_forward(env.loop.m, d)
+        got = env.loop.datas[e]
+        assert np.array_equal(got.qpos, q) and np.array_equal(got.qvel, v)
+        assert np.array_equal(got.qacc, d.qacc) and np.array_equal(got.site_xpos, d.site_xpos)
+        assert env.loop.speed[e] == speeds[e] and env.loop.phase[e] == phases[e]
+        assert env.loop.period[e] == env.reference.period(speeds[e])
+    assert int(env.episode_length_buf.sum()) == 0
+
+
 def test_runs_saved_before_init_joint_vel_keep_joints_at_rest():
     from omegaconf import OmegaConf
 

@@ -311,7 +311,7 @@ def _train_samples_per_s(action: str, iterations: int = 4, workers: int | None =
 # where one training iteration's time goes: (label, module file suffix, function name)
 PARTS = (("env stepping (2 kHz loop)", "tsloco/sim/batch.py", "run"),
          ("observation", "tsloco/env/cassie_env.py", "_observe"),
-         ("resets (initial states)", "tsloco/env/cassie_env.py", "_reset_env"),
+         ("resets (initial states)", "tsloco/env/cassie_env.py", "_reset_envs"),
          ("rewards", "tsloco/env/rewards.py", "reward_terms"),
          ("policy inference", "rsl_rl/algorithms/ppo.py", "act"),
          ("PPO bookkeeping", "rsl_rl/algorithms/ppo.py", "process_env_step"),

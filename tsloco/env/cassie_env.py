@@ -115,23 +115,28 @@ class CassieVecEnv(VecEnv):
         self.last_terms: dict[str, np.ndarray] = {}
         self.last_features = np.zeros((self.num_envs, tick_sums.N_FEATURES))
         self.stats = dict(episodes=0, terminated=0, falls=0, tilted=0, nan_actions=0, diverged=0, timeouts=0)
-        for e in range(self.num_envs):
-            self._reset_env(e)
+        self._reset_envs(np.arange(self.num_envs))
         self._obs = self._observe()
 
     # --- episodes --------------------------------------------------------------------
-    def _reset_env(self, e: int, speed: float | None = None, phase: float | None = None) -> None:
+    def _reset_envs(self, envs, speeds=None, phases=None) -> None:
+        """New episodes for the simulations ``envs``: per env, in order, a commanded speed,
+        a phase (each uniform unless given) and the base-velocity disturbance are drawn;
+        then all their initial states are written at once (compiled, in parallel)."""
         lo, hi = self.cfg.speed_range
-        speed = self.rng.uniform(lo, hi) if speed is None else float(speed)
-        phase = self.rng.uniform(0.0, 1.0) if phase is None else float(phase)
-        q, v = self.init.sample(speed, phase, self.rng)
-        self.loop.reset(e, q, v, speed=speed, phase=phase)
-        self.episode_length_buf[e] = 0
-        self.prev_action[e] = 0.0
+        envs = np.asarray(envs, np.int64)
+        sp, ph, noise = np.empty(len(envs)), np.empty(len(envs)), np.empty((len(envs), 6))
+        for j in range(len(envs)):
+            sp[j] = self.rng.uniform(lo, hi) if speeds is None else float(speeds[j])
+            ph[j] = self.rng.uniform(0.0, 1.0) if phases is None else float(phases[j])
+            noise[j] = self.init.draw(self.rng)
+        self.init.reset_envs(self.loop, envs, sp, ph, noise)
+        self.loop.restart(envs, sp, ph)
+        self.episode_length_buf[torch.as_tensor(envs)] = 0
+        self.prev_action[envs] = 0.0
 
     def reset_all(self, speeds=None, phases=None) -> TensorDict:
-        for e in range(self.num_envs):
-            self._reset_env(e, None if speeds is None else speeds[e], None if phases is None else phases[e])
+        self._reset_envs(np.arange(self.num_envs), speeds, phases)
         self._obs = self._observe()
         return self.get_observations()
 
@@ -184,8 +189,8 @@ class CassieVecEnv(VecEnv):
         self.stats["diverged"] += int(diverged.sum())
         self.stats["timeouts"] += int(time_out.sum())
         self.last_terms, self.last_features = terms, feat
-        for e in np.where(done)[0]:
-            self._reset_env(int(e))
+        if done.any():
+            self._reset_envs(np.flatnonzero(done))
         self._obs = self._observe()
         return self._obs.copy(), reward, terminated, time_out, info
 

@@ -250,11 +250,18 @@ class BatchLoop:
         if qvel is not None:
             d.qvel[:] = qvel
         mujoco.mj_forward(self.m, d)
-        self.delay.buffers[e] = 0.0
-        self.delay.heads[e] = 0
-        self.speed[e], self.phase[e] = speed, phase % 1.0
-        self.period[e] = self.reference.period(speed)
-        self.alive[e] = True
+        self.restart([e], [speed], [phase])
+
+    def restart(self, envs, speeds, phases) -> None:
+        """The loop's per-episode state of the simulations ``envs`` (their mjData already
+        in its initial state): empty delay lines, commanded speed, gait phase and period,
+        running again."""
+        envs, speeds = np.asarray(envs, np.int64), np.asarray(speeds, float)
+        self.delay.buffers[envs] = 0.0
+        self.delay.heads[envs] = 0
+        self.speed[envs], self.phase[envs] = speeds, np.asarray(phases, float) % 1.0
+        self.period[envs] = np.interp(speeds, self.reference.speeds, self.reference.periods)
+        self.alive[envs] = True
 
     def _logs(self, T: int, on: bool = True) -> TickLogs:
         m, n = self.m, self.n
