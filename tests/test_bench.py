@@ -31,3 +31,23 @@ def test_repeated_runs_report_medians_and_ranges():
     assert s["task_ratio"] == 0.8 and s["bare"] == 1000.0 and s["parts"] == {"a": 2.0}
     assert s["all_cores"] == {"threads": 2} and s["range"]["bare"] == [900.0, 1200.0]
     assert s["runs"] == runs and bench.summarize(runs[:1]) == runs[0]
+
+
+def test_iteration_breakdown_times_every_part_and_puts_the_objects_back(tmp_path):
+    import tsloco.env.cassie_env as cassie_env
+    from tsloco.config import compose, make_env, ppo_config
+    from tsloco.training.runner import TslocoRunner
+
+    cfg = compose("train", ["action=joint", "log.rerun=false", "env.num_envs=2", "env.workers=1",
+                            "ppo.samples_per_iteration=40", "ppo.minibatch_size=20", "reference=standing"])
+    env = make_env(cfg)
+    runner = TslocoRunner(env, ppo_config(cfg, env.num_envs), str(tmp_path), save_every_min=0)
+    rewards = cassie_env.reward_terms
+    b = bench._profile_iteration(runner)
+    parts = [label for label, _, _ in bench.PARTS]
+    assert set(b) == {"total", *parts}
+    assert all(b[p] > 0 for p in parts if p != "resets (initial states)")  # 20 steps: maybe no episode ends
+    assert b["env stepping (2 kHz loop)"] + b["PPO update"] + b["policy inference"] < b["total"]
+    assert cassie_env.reward_terms is rewards
+    assert "run" not in vars(env.loop) and "update" not in vars(runner.alg) and "_observe" not in vars(env)
+    assert runner.current_learning_iteration == 1

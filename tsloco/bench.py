@@ -308,31 +308,56 @@ def _train_samples_per_s(action: str, iterations: int = 4, workers: int | None =
     return out
 
 
-# where one training iteration's time goes: (label, module file suffix, function name)
-PARTS = (("env stepping (2 kHz loop)", "tsloco/sim/batch.py", "run"),
-         ("observation", "tsloco/env/cassie_env.py", "_observe"),
-         ("resets (initial states)", "tsloco/env/cassie_env.py", "_reset_envs"),
-         ("rewards", "tsloco/env/rewards.py", "reward_terms"),
-         ("policy inference", "rsl_rl/algorithms/ppo.py", "act"),
-         ("PPO bookkeeping", "rsl_rl/algorithms/ppo.py", "process_env_step"),
-         ("PPO update", "rsl_rl/algorithms/ppo.py", "update"))
+# where one training iteration's time goes: (label, object path from the runner, method)
+PARTS = (("env stepping (2 kHz loop)", "env.loop", "run"),
+         ("observation", "env", "_observe"),
+         ("resets (initial states)", "env", "_reset_envs"),
+         ("rewards", "env", "reward_terms"),
+         ("policy inference", "alg", "act"),
+         ("PPO bookkeeping", "alg", "process_env_step"),
+         ("PPO update", "alg", "update"))
 
 
 def _profile_iteration(runner) -> dict:
-    """Seconds per part of one more iteration, from ``cProfile`` cumulative times (profiling
-    adds a little to the Python-heavy parts); ``total`` is the whole iteration."""
-    import cProfile
-    import pstats
+    """Wall seconds per part of one more iteration: each part's function is wrapped in a
+    ``perf_counter`` timer on the runner's own objects for that iteration (≈ 1 µs per call;
+    cProfile, used before, inflated the Python-heavy parts several-fold); ``total`` is the
+    whole iteration."""
+    import tsloco.env.cassie_env as cassie_env
 
-    prof = cProfile.Profile()
-    t = time.perf_counter()
-    prof.runcall(runner.learn, 1)
-    total = time.perf_counter() - t
-    stats = pstats.Stats(prof).stats
-    out = {"total": total}
-    for label, suffix, name in PARTS:
-        out[label] = sum(v[3] for (f, _, fn), v in stats.items() if fn == name and f.endswith(suffix))
-    return out
+    spent = {label: 0.0 for label, _, _ in PARTS}
+
+    def timed(label, fn):
+        def wrapper(*args, **kwargs):
+            t = time.perf_counter()
+            try:
+                return fn(*args, **kwargs)
+            finally:
+                spent[label] += time.perf_counter() - t
+        return wrapper
+
+    patched = []
+    for label, path, name in PARTS:
+        if name == "reward_terms":  # a module function the env calls by name
+            patched.append((cassie_env, name, cassie_env.reward_terms))
+            cassie_env.reward_terms = timed(label, cassie_env.reward_terms)
+            continue
+        obj = runner
+        for attr in path.split("."):
+            obj = getattr(obj, attr)
+        patched.append((obj, name, None))
+        setattr(obj, name, timed(label, getattr(obj, name)))
+    try:
+        t = time.perf_counter()
+        runner.learn(1)
+        total = time.perf_counter() - t
+    finally:
+        for obj, name, original in patched:
+            if original is None:
+                delattr(obj, name)  # the instance attribute: the class's method shows again
+            else:
+                setattr(obj, name, original)
+    return {"total": total, **spent}
 
 
 def run(reps: int = 5, envs: int = 32, threads: int | None = None, train: bool = True,
@@ -455,7 +480,7 @@ def main(argv=None) -> None:
     for action in ("task", "joint"):
         b = res.get(f"train_breakdown_s_{action}")
         if b:
-            parts = Table(title=f"one training iteration, {action} space (cProfile, s)")
+            parts = Table(title=f"one training iteration, {action} space (wall s)")
             for col in ("part", "s", "share"):
                 parts.add_column(col)
             for label, _, _ in PARTS:
