@@ -13,7 +13,9 @@ import copy
 import functools
 import os
 
-CONF_DIR = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "conf")
+# conf/ at the project root; inside the package it is tsloco/conf (a link in the source
+# tree, the files themselves in an installed wheel)
+CONF_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)), "conf")
 
 
 @functools.cache

@@ -89,7 +89,7 @@ def validate_overrides(argv: list[str]) -> None:
             raise SystemExit(f"error: invalid configuration: {exc}") from None
 
 
-@hydra.main(config_path="../conf", config_name="train", version_base=None)
+@hydra.main(config_path="conf", config_name="train", version_base=None)
 def _train(cfg: DictConfig) -> None:
     from tsloco.training.train_run import train
 

@@ -46,7 +46,7 @@ def rewrite_argv(argv: list[str]) -> list[str]:
         _cli_error(str(exc))
 
 
-@hydra.main(config_path="../../conf", config_name="eval", version_base=None)
+@hydra.main(config_path="../conf", config_name="eval", version_base=None)
 def _eval(cfg: DictConfig) -> None:
     from hydra.core.hydra_config import HydraConfig
 

@@ -1,0 +1,12 @@
+# @package reference
+# Spring-mass reference library (paper: "References"; tsloco/references, README "Reference library").
+# Passed as keyword arguments to tsloco.references.load_library(**cfg.reference).
+path: null          # library .npz; null = the packaged tsloco/data/references.npz
+                    # (rebuild it with `python -m tsloco.references build [--out FILE]`)
+phi_ramp: 0.075     # width of φ's linear ramps, fraction of the gait cycle, centred on each
+                    # touchdown and lift-off (0.075 = 20 % of a 0.3 s swing, authors' newer code)
+swing_height: 0.15  # swing-foot apex above the ground (m, the paper's clearance); a value other
+                    # than the file's (0.15) raises the swing curves and re-solves the joint
+                    # references by IK at load (about 10 s)
+robot_mass: null    # kg used to scale F_ref (stored ÷ body weight); null = the MuJoCo model's
+                    # total mass (33.3 kg), so F_ref always balances the simulated robot's weight

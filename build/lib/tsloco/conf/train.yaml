@@ -1,0 +1,48 @@
+# python -m tsloco.train [overrides]; groups: action, gains, reward, reference, ppo, sim.
+defaults:
+  - action: task
+  - gains: paper
+  - reward: paper
+  - reference: default
+  - ppo: paper
+  - sim: floor
+  - _self_
+
+seed: 0
+resume: null           # a run directory or a checkpoint (.pt): continue its iteration count
+
+env:
+  num_envs: 32         # parallel simulations (5000 samples / 32 = 157 steps each per iteration)
+  workers: null        # threads stepping them; null = all cores
+  episode_steps: 150   # 3.75 s at 40 Hz
+  speed_range: [0.0, 2.0]
+  fall_height: 0.6     # terminate when the base is below this (m)
+  max_tilt_deg: null   # also terminate when the pelvis tilts more than this (deg); null = the paper's height-only rule
+  # initial joint velocities: reference = the reference's motion (the stance foot starts at rest);
+  # zero = joints at rest, every foot moving with the pelvis (slides at the base speed). Paper: silent.
+  init_joint_vel: reference
+  init_base_vel_std: [0.1, 0.05, 0.05, 0.1, 0.1, 0.1]  # disturbance on the reference base velocity (vx vy vz wx wy wz)
+
+train:
+  iterations: 3        # a short default; the paper's curves need ~10^4 iterations (see README)
+  save_interval: 50    # checkpoint every this many iterations ...
+  save_every_min: 10   # ... and at least every this many minutes (0 = off); SIGINT/SIGTERM save too
+  device: cpu
+  torch_threads: 1     # torch threads while collecting (the policy's forward passes between the 2 kHz steps)
+  update_threads: null # torch threads for the PPO update, when the envs' threads are idle; null = env.workers
+
+log:
+  tensorboard: true
+  rerun: true              # train.rrd in the run directory: every iteration's metrics (tsloco.viz.training)
+  rerun_rollout_every: 0   # every k iterations one evaluation episode in 3D in train.rrd; 0 = off
+  rerun_rollout_speed: 1.0 # its commanded speed (m/s); the episode lasts env.episode_steps steps
+  rerun_hz: 200            # 3D frames per second of those episodes
+
+hydra:
+  run:
+    dir: outputs/runs/${now:%Y-%m-%d_%H-%M-%S}_${action.name}_s${seed}
+  sweep:
+    dir: outputs/multirun/${now:%Y-%m-%d_%H-%M-%S}
+    subdir: ${hydra.job.num}_${action.name}_s${seed}
+  job:
+    chdir: false

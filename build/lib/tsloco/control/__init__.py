@@ -1,0 +1,1 @@
+"""Controllers: task-space inverse dynamics (paper) and the joint-space PD baseline."""

@@ -1,0 +1,194 @@
+"""Compiled (numba) controller math shared by every path: one home per equation.
+
+Paper, "Task-space controller (2 kHz)" and "Joint-space baseline". These functions
+take plain arrays, so the Python controllers (either dynamics backend) and the
+whole-loop substep kernel (:mod:`tsloco.sim.batch`, through :func:`controller_torque_into`
+with a per-simulation workspace) run the very same code.
+
+Per leg, in the task-space frame (``action.frame``: pelvis or heading; conventions.md
+"Forces and signs"):
+
+* swing:  ẍ_des = K_P^sw (x_tgt − x) + K_D^sw (w ẋ_ref − ẋ);  f_sw = Λ ẍ_des + Λ J M⁻¹ G
+  (w = ``gains.xd_ref_swing``: 0 is the paper's "K_D (0 − ẋ)"; 1 damps toward the
+  reference's foot velocity instead of toward rest)
+* stance: f_st = K_P^st (x_tgt − x) − K_D^st ẋ − F_ref   (F_ref a GRF; τ = Jᵀ f makes
+  the foot push the ground with f, so the ground pushes back with −f = F_ref)
+* τ_ID = Jᵀ (φ f_st + (1 − φ) f_sw)  (linear in f, so equal to φ τ_st + (1 − φ) τ_sw)
+* τ_orient = K_P^j (θ_tgt − θ) − K_D^j θ̇ on hip yaw and foot pitch.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+
+from tsloco.dynamics.mujoco_compiled import LegWork, leg_task_dynamics_into, leg_work
+from tsloco.references.table import F_REF, PHI, Q_MOTOR, X_REF, XD_REF
+from tsloco.robot.state import FOOT, HIP_YAW, TASK_MOTORS
+
+
+class ControlGains(NamedTuple):
+    """The gains as compiled code takes them (one argument): per-axis task-space gains
+    (3,), orientation PD on {hip yaw, foot} (2,), joint PD over the 10 motors (10,) and
+    the neutral orientation targets θ_neutral (4,: L yaw, L foot, R yaw, R foot)."""
+
+    kp_swing: np.ndarray
+    kd_swing: np.ndarray
+    kp_stance: np.ndarray
+    kd_stance: np.ndarray
+    kp_orient: np.ndarray
+    kd_orient: np.ndarray
+    kp_joint: np.ndarray
+    kd_joint: np.ndarray
+    theta_neutral: np.ndarray
+    xd_ref_swing: np.ndarray  # (1,) weight w of ẋ_ref in the swing damping
+
+    @classmethod
+    def from_gains(cls, g) -> "ControlGains":
+        """From a :class:`tsloco.control.gains.Gains`."""
+        f = lambda a: np.ascontiguousarray(a, float)  # noqa: E731
+        return cls(f(g.kp_swing), f(g.kd_swing), f(g.kp_stance), f(g.kd_stance), f(g.kp_orient),
+                   f(g.kd_orient), f(g.kp_joint10), f(g.kd_joint10), f(g.theta_ref()), f(g.xd_ref_swing))
+
+
+@njit(cache=True)
+def task_space_torque_into(tau, J, Lam, grav, x, xd, x_tgt, F_ref, phi, kp_sw, kd_sw, kp_st, kd_st,
+                           xd_ref, w, a, f):
+    """τ_ID into ``tau`` (10,) for both legs from per-leg J (2, 3, 3) on the task joints
+    (hip roll, hip pitch, knee: ``TASK_MOTORS``), Λ (2, 3, 3), gravity term (2, 3),
+    feet x, ẋ, targets, F_ref and ẋ_ref (2, 3), φ (2,) and the weight w of ẋ_ref in
+    the swing damping; ``a``, ``f`` (3,) scratch. Hip yaw and foot get 0 here.
+    """
+    tau[:] = 0.0
+    for k in range(2):  # plain loops: no BLAS call for 3 × 3 (its overhead dominates)
+        for r in range(3):
+            e = x_tgt[k, r] - x[k, r]
+            a[r] = kp_sw[r] * e + kd_sw[r] * (w * xd_ref[k, r] - xd[k, r])  # ẍ_des
+            f[r] = kp_st[r] * e - kd_st[r] * xd[k, r] - F_ref[k, r]  # f_st
+        for r in range(3):
+            f_sw = Lam[k, r, 0] * a[0] + Lam[k, r, 1] * a[1] + Lam[k, r, 2] * a[2] + grav[k, r]
+            f[r] = phi[k] * f[r] + (1.0 - phi[k]) * f_sw
+        for n in range(3):
+            tau[5 * k + TASK_MOTORS[n]] = J[k, 0, n] * f[0] + J[k, 1, n] * f[1] + J[k, 2, n] * f[2]
+
+
+@njit(cache=True)
+def task_space_torque(J, Lam, grav, x, xd, x_tgt, F_ref, phi, kp_sw, kd_sw, kp_st, kd_st, xd_ref, w):
+    """τ_ID (10,): :func:`task_space_torque_into` into a new array."""
+    tau = np.empty(10)
+    task_space_torque_into(tau, J, Lam, grav, x, xd, x_tgt, F_ref, phi, kp_sw, kd_sw, kp_st, kd_st,
+                           xd_ref, w, np.empty(3), np.empty(3))
+    return tau
+
+
+@njit(cache=True)
+def orientation_torque_into(tau, q, qd, theta_tgt, kp_j, kd_j):
+    """Joint PD on hip yaw and foot pitch into ``tau`` (10,; 0 elsewhere):
+    θ_tgt (4,) = [L yaw, L foot, R yaw, R foot]."""
+    tau[:] = 0.0
+    for k in range(2):
+        for n, i in enumerate((HIP_YAW, FOOT)):
+            j = 5 * k + i
+            tau[j] = kp_j[n] * (theta_tgt[2 * k + n] - q[j]) - kd_j[n] * qd[j]
+
+
+@njit(cache=True)
+def orientation_torque(q, qd, theta_tgt, kp_j, kd_j):
+    """Joint PD on hip yaw and foot pitch (10,): θ_tgt (4,) = [L yaw, L foot, R yaw, R foot]."""
+    tau = np.empty(10)
+    orientation_torque_into(tau, q, qd, theta_tgt, kp_j, kd_j)
+    return tau
+
+
+@njit(cache=True)
+def joint_pd_torque_into(tau, q, qd, q_tgt, kp, kd):
+    """Joint-space baseline τ = K_P (q_tgt − q) − K_D q̇ for the 10 motors, into ``tau``."""
+    for i in range(tau.shape[0]):
+        tau[i] = kp[i] * (q_tgt[i] - q[i]) - kd[i] * qd[i]
+
+
+@njit(cache=True)
+def joint_pd_torque(q, qd, q_tgt, kp, kd):
+    """Joint-space baseline τ = K_P (q_tgt − q) − K_D q̇ for the 10 motors."""
+    tau = np.empty(q.shape[0])
+    joint_pd_torque_into(tau, q, qd, q_tgt, kp, kd)
+    return tau
+
+
+class ControllerWork(NamedTuple):
+    """Preallocated arrays of :func:`controller_torque_into`: the torque τ (10,), the feet's
+    targets x_tgt (2, 3), the reference's F_ref and ẋ_ref (2, 3) and φ (2,) of this tick,
+    θ_tgt (4,), the orientation torque (10,), scratch (3,) ×2, the joint-space target
+    q_tgt (10,), and the leg dynamics' :class:`~tsloco.dynamics.mujoco_compiled.LegWork`
+    (whose ``x`` holds the feet)."""
+
+    tau: np.ndarray
+    x_tgt: np.ndarray
+    F_ref: np.ndarray
+    xd_ref: np.ndarray
+    phi: np.ndarray
+    theta_tgt: np.ndarray
+    tau_orient: np.ndarray
+    a: np.ndarray
+    f: np.ndarray
+    q_tgt: np.ndarray
+    leg: LegWork
+
+
+@njit(cache=True)
+def controller_work(lay):
+    """A :class:`ControllerWork` for the layout ``lay``."""
+    leg = leg_work(lay)
+    leg.x[:] = 0.0
+    return ControllerWork(np.empty(10), np.zeros((2, 3)), np.empty((2, 3)), np.empty((2, 3)), np.empty(2),
+                          np.empty(4), np.empty(10), np.empty(3), np.empty(3), np.empty(10), leg)
+
+
+@njit(cache=True)
+def controller_torque_into(task, q, qd, ref, residual, data, lay, gains, work):
+    """Commanded motor torques of one tick into ``work.tau`` (10,), with the feet x in
+    ``work.leg.x`` and their targets in ``work.x_tgt`` (2, 3; zero in joint space);
+    ``work``: a :class:`ControllerWork`, so nothing is allocated per tick.
+
+    ``q``, ``qd``: motor encoders (10,); ``ref``: the reference row at the current phase
+    (:mod:`tsloco.references.table` channels); ``residual``: the policy's (10,) in the
+    action order of conventions.md; ``data``/``lay``: :class:`~tsloco.dynamics.mujoco_compiled.MjArrays`
+    and :class:`~tsloco.dynamics.mujoco_compiled.LegLayout`; ``gains``: :class:`ControlGains`.
+    Task space: x_target = x_ref + residual[0:6], θ_target = θ_neutral + residual[6:10],
+    τ = τ_ID + τ_orient. Joint space: τ = K_P (q_ref + residual − q) − K_D q̇.
+    """
+    tau = work.tau
+    if task:
+        leg = work.leg
+        leg_task_dynamics_into(data, lay, leg)
+        x_ref, F_ref, xd_ref, phi = ref[X_REF], ref[F_REF], ref[XD_REF], ref[PHI]
+        for k in range(2):
+            work.phi[k] = phi[k]
+            for r in range(3):
+                work.x_tgt[k, r] = x_ref[3 * k + r] + residual[3 * k + r]
+                work.F_ref[k, r] = F_ref[3 * k + r]
+                work.xd_ref[k, r] = xd_ref[3 * k + r]
+        for i in range(4):
+            work.theta_tgt[i] = gains.theta_neutral[i] + residual[6 + i]
+        task_space_torque_into(tau, leg.J, leg.Lam, leg.grav, leg.x, leg.xd, work.x_tgt, work.F_ref,
+                               work.phi, gains.kp_swing, gains.kd_swing, gains.kp_stance, gains.kd_stance,
+                               work.xd_ref, gains.xd_ref_swing[0], work.a, work.f)
+        orientation_torque_into(work.tau_orient, q, qd, work.theta_tgt, gains.kp_orient, gains.kd_orient)
+        for i in range(10):
+            tau[i] += work.tau_orient[i]
+        return
+    q_ref = ref[Q_MOTOR]
+    for i in range(10):
+        work.q_tgt[i] = q_ref[i] + residual[i]
+    joint_pd_torque_into(tau, q, qd, work.q_tgt, gains.kp_joint, gains.kd_joint)
+
+
+@njit(cache=True)
+def controller_torque(task, q, qd, ref, residual, data, lay, gains):
+    """Commanded motor torques (10,) of one tick, plus feet x and targets (2, 3):
+    :func:`controller_torque_into` with a fresh workspace."""
+    work = controller_work(lay)
+    controller_torque_into(task, q, qd, ref, residual, data, lay, gains, work)
+    return work.tau, work.leg.x, work.x_tgt

@@ -1,0 +1,154 @@
+"""Cassie's loop closures compiled, for the environment's initial states.
+
+Same equations as :func:`tsloco.dynamics.closure.close_loops` (Gauss–Newton on the
+loop residual c(q) = p1 − p2, moving only the loop-dependent dofs) and
+:func:`tsloco.dynamics.core.velocity_map` (the dependent velocities from Jc v = 0),
+solved per leg (the loops of one leg touch only its dofs): c and Jc from the joint
+axes and anchors ``mj_kinematics`` writes (the 2 kHz kernel's point Jacobians,
+:mod:`tsloco.dynamics.mujoco_compiled`), the least-squares solve with
+:func:`tsloco.dynamics.linalg.dependent_map_into`, the step applied by
+``mj_integratePos`` (the achilles rods are ball joints). No Python per Newton step:
+a reset costs a few ``mj_kinematics`` calls. tests/test_env.py checks both against the
+Python versions.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import mujoco
+import numpy as np
+from numba import njit
+
+from tsloco.dynamics.closure import LoopClosureError
+from tsloco.dynamics.libmujoco import mj_integratePos, mj_kinematics
+from tsloco.dynamics.linalg import DepWork, dep_work, dependent_map_into
+from tsloco.dynamics.mujoco_compiled import LegLayout, _dof_frame, _point_jac_add, _point_jac_into, _world_point
+
+MAX_ITER = 30  # as tsloco.dynamics.closure.close_loops
+
+
+class ClosureWork(NamedTuple):
+    """Scratch of :func:`close_loops_into` and :func:`dependent_velocity_into`."""
+
+    axes: np.ndarray  # (n, 3) world axis of each leg dof
+    anchors: np.ndarray  # (n, 3)
+    p1: np.ndarray
+    p2: np.ndarray
+    full: np.ndarray  # (n,) 0..n-1
+    c: np.ndarray  # (6,) one leg's loop residual
+    Jc: np.ndarray  # (6, n) its Jacobian over the leg's dofs
+    rhs: np.ndarray  # (6, 1 + nd): the right-hand side, then Jc's dependent columns
+    sol: np.ndarray  # (nd, 1)
+    dv: np.ndarray  # (nv,) the Newton step in velocity space
+    dep: DepWork
+
+
+@njit(cache=True)
+def closure_work(lay, nv):
+    """A :class:`ClosureWork` for the layout ``lay`` (:class:`LegLayout`) and nv dofs."""
+    n, nd = lay.leg_dofs.shape[1], lay.dep_l.shape[0]
+    return ClosureWork(np.empty((n, 3)), np.empty((n, 3)), np.empty(3), np.empty(3), np.arange(n),
+                       np.empty(6), np.empty((6, n)), np.empty((6, 1 + nd)), np.empty((nd, 1)), np.zeros(nv),
+                       dep_work(nd, 1))
+
+
+@njit(cache=True)
+def _leg_loops(xpos, xmat, xanchor, xaxis, lay, k, w):
+    """``w.c`` = p1 − p2 of leg k's two loops and ``w.Jc`` over the leg's dofs
+    (kinematics current)."""
+    dofs = lay.leg_dofs[k]
+    for i in range(dofs.shape[0]):
+        _dof_frame(dofs[i], lay.dof_kind, lay.dof_jnt, lay.dof_body, lay.dof_sub, xmat, xanchor, xaxis,
+                   w.axes[i], w.anchors[i])
+    for s in range(2):
+        b1, b2 = lay.loop_body[k, s, 0], lay.loop_body[k, s, 1]
+        _world_point(xpos, xmat, b1, lay.loop_anchor[k, s, 0], w.p1)
+        _world_point(xpos, xmat, b2, lay.loop_anchor[k, s, 1], w.p2)
+        for r in range(3):
+            w.c[3 * s + r] = w.p1[r] - w.p2[r]
+        _point_jac_into(w.Jc, 3 * s, w.p1, b1, dofs, w.full, w.axes, w.anchors, lay.moves, 1.0)
+        _point_jac_add(w.Jc, 3 * s, w.p2, b2, dofs, w.full, w.axes, w.anchors, lay.moves, -1.0)
+
+
+@njit(cache=True)
+def _solve_dependent(lay, w):
+    """``w.sol`` = −(AᵀA)⁻¹ Aᵀ ``w.rhs[:, 0]`` with A = Jc's dependent columns (least squares)."""
+    for r in range(6):
+        for i in range(lay.dep_l.shape[0]):
+            w.rhs[r, 1 + i] = w.Jc[r, lay.dep_l[i]]
+    dependent_map_into(w.rhs, 1, w.sol, w.dep)
+
+
+@njit(cache=True)
+def close_loops_into(m_ptr, d_ptr, qpos, xpos, xmat, xanchor, xaxis, lay, tol, max_iter, w):
+    """Close the loops of the state in ``mjData`` ``d_ptr`` in place, moving only the
+    loop-dependent dofs; its kinematics are then current. ``qpos`` … ``xaxis``: that
+    mjData's arrays. Returns the largest loop residual (m) left, below ``tol`` unless
+    ``max_iter`` Gauss–Newton steps did not get there."""
+    worst = np.inf
+    for it in range(max_iter + 1):
+        mj_kinematics(m_ptr, d_ptr)
+        worst = 0.0
+        w.dv[:] = 0.0
+        for k in range(2):
+            _leg_loops(xpos, xmat, xanchor, xaxis, lay, k, w)
+            for r in range(6):
+                worst = max(worst, abs(w.c[r]))
+                w.rhs[r, 0] = w.c[r]
+            _solve_dependent(lay, w)  # −(AᵀA)⁻¹ Aᵀ c: the Gauss–Newton step
+            for i in range(lay.dep_l.shape[0]):
+                w.dv[lay.leg_dofs[k, lay.dep_l[i]]] = w.sol[i, 0]
+        if worst < tol or it == max_iter:
+            break
+        mj_integratePos(m_ptr, qpos.ctypes.data, w.dv.ctypes.data, 1.0)
+    return worst
+
+
+@njit(cache=True)
+def dependent_velocity_into(qvel, xpos, xmat, xanchor, xaxis, lay, w):
+    """The loop-dependent entries of ``qvel`` from Jc v = 0, the rest as given
+    (kinematics current)."""
+    for k in range(2):
+        _leg_loops(xpos, xmat, xanchor, xaxis, lay, k, w)
+        dofs = lay.leg_dofs[k]
+        for r in range(6):
+            w.rhs[r, 0] = 0.0
+        for c in range(dofs.shape[0]):
+            dependent = False
+            for i in range(lay.dep_l.shape[0]):
+                dependent = dependent or lay.dep_l[i] == c
+            if not dependent:
+                for r in range(6):
+                    w.rhs[r, 0] += w.Jc[r, c] * qvel[dofs[c]]
+        _solve_dependent(lay, w)
+        for i in range(lay.dep_l.shape[0]):
+            qvel[dofs[lay.dep_l[i]]] = w.sol[i, 0]
+
+
+class LoopCloser:
+    """The compiled closures on one scratch ``mjData`` of model ``m``."""
+
+    def __init__(self, m: mujoco.MjModel, tol: float = 1e-10, data: mujoco.MjData | None = None):
+        self.m, self.d, self.tol = m, data or mujoco.MjData(m), float(tol)
+        self.layout = LegLayout.from_model(m)
+        self.work = closure_work(self.layout, m.nv)
+
+    def close(self, qpos: np.ndarray) -> np.ndarray:
+        """qpos with the loops closed (dependent dofs moved); the scratch data then holds
+        it with its kinematics current. Raises :class:`LoopClosureError` like
+        :func:`tsloco.dynamics.closure.close_loops` when far from feasible."""
+        d = self.d
+        d.qpos[:] = qpos
+        worst = close_loops_into(self.m._address, d._address, d.qpos, d.xpos, d.xmat, d.xanchor, d.xaxis,
+                                 self.layout, self.tol, MAX_ITER, self.work)
+        if not worst <= 1e3 * self.tol:
+            raise LoopClosureError(f"loop residual {worst:.3g} m after {MAX_ITER} iterations")
+        return d.qpos.copy()
+
+    def dependent_velocity(self, qvel: np.ndarray) -> np.ndarray:
+        """``qvel`` with its loop-dependent entries from Jc v = 0, at the scratch data's
+        configuration (kinematics current, e.g. right after :meth:`close`)."""
+        d, v = self.d, np.array(qvel, dtype=float)
+        dependent_velocity_into(v, d.xpos, d.xmat, d.xanchor, d.xaxis, self.layout, self.work)
+        return v

@@ -1,0 +1,295 @@
+"""The 2 kHz substep loop, compiled: N simulations × 50 ticks per policy step.
+
+Paper, "Task-space controller (2 kHz)": the policy's targets are held while the
+controller recomputes torques every tick. Python-level work per tick is what
+limits throughput here (shared facts note), so the whole loop — ``mj_step1``,
+controller, actuator model, ``mj_step2`` — runs inside one numba function that
+calls libmujoco through ctypes; simulations run in parallel threads (``prange``)
+with one ``mjData`` each. The controller reads only what the robot would know
+(base pose/velocity, encoders) plus the MuJoCo model quantities of the fast path
+(kinematics, mass matrix: :mod:`tsloco.dynamics.mujoco_compiled`); never contacts.
+
+Per tick and simulation:
+
+1. ``mj_step1`` (kinematics, mass matrix, …);
+2. reference at the current phase (x_ref, F_ref, φ, q_ref) from the
+   :class:`~tsloco.references.table.RefTable`, advanced by dt / period(v_cmd);
+3. the controller (:func:`tsloco.control.laws.controller_torque_into`): task space
+   x_target = x_ref + residual[0:6], θ_target = θ_neutral + residual[6:10],
+   τ = τ_ID + τ_orient; joint space τ = K_P (q_ref + residual − q) − K_D q̇;
+4. the actuator model (clip, delay line, torque–speed curve) → ``ctrl``;
+5. ``mj_step2``; a non-finite state stops that simulation and flags it.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import mujoco
+import numba
+import numpy as np
+from numba import njit, prange
+
+from tsloco.control.gains import Gains
+from tsloco.control.laws import ControlGains, controller_torque_into, controller_work
+from tsloco.dynamics.libmujoco import (OBJ_SITE, as_ptr, mj_kinematics, mj_objectVelocity, mj_step1, mj_step2,
+                                      profiler_timers)
+from tsloco.dynamics.mujoco_compiled import LegLayout, MjArrays
+from tsloco.references.library import interpolate_into
+from tsloco.references.table import RefTable
+from tsloco.robot.model import SimVariant, build_model
+from tsloco.robot.state import RobotIndex
+from tsloco.sim.actuator import ActuatorArrays, ActuatorConfig, actuate_into
+from tsloco.sim.tick_sums import N_FEATURES, TickSumOptions, accumulate_features, add_grf
+
+ACTIONS = ("task", "joint")
+
+
+# fields of mjData the kernel reads or writes, by address (stable: not in the arena)
+FIELDS = ("qpos", "qvel", "ctrl", "xpos", "xmat", "xanchor", "xaxis", "site_xpos", "subtree_com",
+          "qacc", "site_xmat", "sensordata", "M")
+QPOS, QVEL, CTRL, XPOS, XMAT, XANCHOR, XAXIS, SITE_XPOS, SUBTREE_COM, QACC, SITE_XMAT, SENSORDATA, MASS = \
+    range(len(FIELDS))
+# model sizes, in the order of SimPointers.dims
+NQ, NV, NU, NBODY, NJNT, NSITE, NSENSORDATA, NM = range(8)
+
+
+class SimPointers(NamedTuple):
+    """Where the N simulations live: ``mjModel*``, one ``mjData*`` per simulation, the
+    addresses of its :data:`FIELDS` (N, len(FIELDS)) and the model sizes."""
+
+    model: int
+    data: np.ndarray
+    fields: np.ndarray
+    dims: np.ndarray
+
+
+class Commands(NamedTuple):
+    """Per simulation (N,): the policy's residual (N, 10), commanded speed, gait phase
+    and period, and whether it is still running (a diverged one stops)."""
+
+    residual: np.ndarray
+    speed: np.ndarray
+    phase: np.ndarray
+    period: np.ndarray
+    alive: np.ndarray
+
+
+class MotorIndex(NamedTuple):
+    """qpos and qvel addresses of the 10 motors; sensordata addresses of the two feet's GRF."""
+
+    qpos: np.ndarray
+    dof: np.ndarray
+    grf_adr: np.ndarray
+
+
+class DelayLines(NamedTuple):
+    """The actuator model's state per simulation: delay buffers (N, delay + 1, 10), heads (N,)."""
+
+    buffers: np.ndarray
+    heads: np.ndarray
+
+
+class TickLogs(NamedTuple):
+    """Per-tick logs (N, T, ·), written when ``on`` (see :meth:`BatchLoop.run`)."""
+
+    on: bool
+    tau: np.ndarray
+    x: np.ndarray
+    x_target: np.ndarray
+    qpos: np.ndarray
+    qvel: np.ndarray
+    grf: np.ndarray
+    ref: np.ndarray
+
+
+@njit(parallel=True, cache=True)
+def _run(n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, motors, layout, sums, opts,
+         logs, task):
+    # arrays written inside the prange are unpacked here, outside it: numba 0.68 silently
+    # drops element writes made through a NamedTuple's array attribute inside a prange
+    # (tests/test_env.py replays the delay line and phase against the Python path); the
+    # per-simulation workspaces made inside it are written only by the functions it calls,
+    # which is not affected
+    phase, alive, heads = cmd.phase, cmd.alive, delay.heads
+    log_on, log_tau, log_x, log_x_target, log_qpos, log_qvel, log_grf, log_ref = logs
+    dims = sims.dims
+    nq, nv, nu, nbody, njnt, nsite = dims[NQ], dims[NV], dims[NU], dims[NBODY], dims[NJNT], dims[NSITE]
+    for e in prange(sims.data.shape[0]):
+        if not alive[e]:
+            continue
+        m_ptr, d_ptr, f = sims.model, sims.data[e], sims.fields[e]
+        qpos = numba.carray(as_ptr(f[QPOS]), (nq,))
+        qvel = numba.carray(as_ptr(f[QVEL]), (nv,))
+        ctrl = numba.carray(as_ptr(f[CTRL]), (nu,))
+        site_xpos = numba.carray(as_ptr(f[SITE_XPOS]), (nsite, 3))
+        qacc = numba.carray(as_ptr(f[QACC]), (nv,))
+        site_xmat = numba.carray(as_ptr(f[SITE_XMAT]), (nsite, 9))
+        sensordata = numba.carray(as_ptr(f[SENSORDATA]), (dims[NSENSORDATA],))
+        data = MjArrays(qpos, qvel, numba.carray(as_ptr(f[MASS]), (dims[NM],)),
+                        numba.carray(as_ptr(f[XPOS]), (nbody, 3)),
+                        numba.carray(as_ptr(f[XMAT]), (nbody, 9)),
+                        numba.carray(as_ptr(f[XANCHOR]), (njnt, 3)),
+                        numba.carray(as_ptr(f[XAXIS]), (njnt, 3)), site_xpos,
+                        numba.carray(as_ptr(f[SUBTREE_COM]), (nbody, 3)))
+        vel6 = np.empty(6)
+        site_vel = np.empty((2, 3))
+        grf = np.empty(6)
+        acc = sums[e]
+        acc[:] = 0.0
+        q = np.empty(10)
+        qd = np.empty(10)
+        ref = np.empty(table.shape[2])
+        applied = np.empty(10)
+        work = controller_work(layout)  # everything the controller writes: no allocation per tick
+        for t in range(n_ticks):
+            mj_step1(m_ptr, d_ptr)
+            for i in range(10):
+                q[i] = qpos[motors.qpos[i]]
+                qd[i] = qvel[motors.dof[i]]
+            interpolate_into(table, speeds, cmd.speed[e], phase[e], ref)
+            for k in range(2):
+                mj_objectVelocity(m_ptr, d_ptr, OBJ_SITE, layout.foot_site[k], vel6.ctypes.data, 0)
+                site_vel[k] = vel6[3:6]
+            accumulate_features(acc, qpos, qvel, qacc, site_xpos, site_xmat, site_vel, layout.foot_site,
+                                ref, opts)
+            controller_torque_into(task, q, qd, ref, cmd.residual[e], data, layout, gains, work)
+            heads[e] = actuate_into(applied, work.tau, qd, actuators.tau_max, actuators.omega_max,
+                                    delay.buffers[e], heads[e], actuators.speed_limit)
+            for i in range(10):
+                ctrl[actuators.actuator_id[i]] = applied[i] / actuators.gear[i]
+            if log_on:
+                log_x[e, t] = work.leg.x.ravel()
+                log_x_target[e, t] = work.x_tgt.ravel()
+                log_qpos[e, t] = qpos
+                log_qvel[e, t] = qvel
+                log_ref[e, t] = ref
+                log_tau[e, t] = applied
+            mj_step2(m_ptr, d_ptr)
+            add_grf(acc, sensordata, motors.grf_adr, grf)  # this step's GRF
+            if log_on:
+                log_grf[e, t] = grf
+            phase[e] = (phase[e] + dt / cmd.period[e]) % 1.0
+            ok = True
+            for i in range(nv):
+                if not np.isfinite(qvel[i]) or abs(qvel[i]) > 1e4:
+                    ok = False
+            if not ok:
+                alive[e] = False
+                break
+        mj_kinematics(m_ptr, d_ptr)  # positions (sites) consistent with the final qpos
+
+
+class BatchLoop:
+    """N Cassie simulations stepped by the compiled 2 kHz loop.
+
+    ``action``: ``task`` (the paper's task-space controller) or ``joint`` (PD
+    baseline). ``threads``: numba threads (default: all cores). ``run(residual,
+    n_ticks)`` advances every simulation ``n_ticks`` with the residual (N, 10) held.
+    """
+
+    def __init__(self, n_envs: int, action: str = "task", variant: SimVariant | str = "floor",
+                 gains: Gains | None = None, actuator: ActuatorConfig | None = None,
+                 reference: RefTable | None = None, threads: int | None = None,
+                 frame: str = "heading"):
+        if action not in ACTIONS:
+            raise ValueError(f"unknown action space {action!r}; valid: {', '.join(ACTIONS)}")
+        if n_envs < 1:
+            raise ValueError("n_envs must be >= 1")
+        self.action = action
+        profiler_timers(False)  # MuJoCo's stage timers cost 5–10 % of a step; nothing reads them
+        self.variant = SimVariant(variant) if isinstance(variant, str) else variant
+        self.m = build_model(self.variant)
+        self.datas = [mujoco.MjData(self.m) for _ in range(n_envs)]
+        self.n = n_envs
+        self.idx = RobotIndex.from_model(self.m)
+        self.frame = frame
+        self.layout = LegLayout.from_model(self.m, frame)
+        self.gains = gains or Gains()  # a property: replacing it refreshes the compiled copy
+        self.act_cfg = actuator or ActuatorConfig()
+        self.reference = reference or RefTable.standing(self.m)
+        self.dt = float(self.m.opt.timestep)
+        self.threads = threads or numba.config.NUMBA_NUM_THREADS
+        m = self.m
+        dims = np.array([m.nq, m.nv, m.nu, m.nbody, m.njnt, m.nsite, m.nsensordata, self.datas[0].M.size],
+                        np.int64)
+        self.sims = SimPointers(m._address, np.array([d._address for d in self.datas], np.intp),
+                                np.array([[getattr(d, f).ctypes.data for f in FIELDS] for d in self.datas],
+                                         np.intp), dims)
+        self.cmd = Commands(np.zeros((n_envs, 10)), np.zeros(n_envs), np.zeros(n_envs),
+                            np.full(n_envs, self.reference.period(0.0)), np.ones(n_envs, np.bool_))
+        # the same arrays under their own names
+        self.residual, self.speed, self.phase, self.period, self.alive = self.cmd
+        self.delay = DelayLines(np.zeros((n_envs, self.act_cfg.delay_ticks + 1, 10)), np.zeros(n_envs, np.int64))
+        self.buffers, self.heads = self.delay
+        self.actuators = ActuatorArrays.for_robot(self.idx, self.act_cfg)
+        self.motors = MotorIndex(self.idx.motor_qpos.astype(np.int64), self.idx.motor_dof.astype(np.int64),
+                                 self.idx.grf_sensor_adr.astype(np.int64))
+        self.features = np.zeros((n_envs, N_FEATURES))
+        self._no_logs = self._logs(1, on=False)  # never written: reused by every run without logs
+        for e in range(n_envs):
+            self.reset(e)
+
+    @property
+    def gains(self) -> Gains:
+        """The controller gains. To change them assign a new :class:`Gains`: the compiled
+        loop's :class:`ControlGains` copy is made on assignment, not every step, so a field
+        changed in place is not seen."""
+        return self._gains
+
+    @gains.setter
+    def gains(self, gains: Gains) -> None:
+        self._gains = gains
+        self._control_gains = ControlGains.from_gains(gains)
+
+    def reset(self, e: int, qpos=None, qvel=None, speed: float = 0.0, phase: float = 0.0) -> None:
+        d = self.datas[e]
+        mujoco.mj_resetDataKeyframe(self.m, d, 0)
+        if qpos is not None:
+            d.qpos[:] = qpos
+        if qvel is not None:
+            d.qvel[:] = qvel
+        mujoco.mj_forward(self.m, d)
+        self.restart([e], [speed], [phase])
+
+    def restart(self, envs, speeds, phases) -> None:
+        """The loop's per-episode state of the simulations ``envs`` (their mjData already
+        in its initial state): empty delay lines, commanded speed, gait phase and period,
+        running again."""
+        envs, speeds = np.asarray(envs, np.int64), np.asarray(speeds, float)
+        self.delay.buffers[envs] = 0.0
+        self.delay.heads[envs] = 0
+        self.speed[envs], self.phase[envs] = speeds, np.asarray(phases, float) % 1.0
+        self.period[envs] = np.interp(speeds, self.reference.speeds, self.reference.periods)
+        self.alive[envs] = True
+
+    def _logs(self, T: int, on: bool = True) -> TickLogs:
+        m, n = self.m, self.n
+        return TickLogs(on, np.zeros((n, T, 10)), np.zeros((n, T, 6)), np.zeros((n, T, 6)),
+                        np.zeros((n, T, m.nq)), np.zeros((n, T, m.nv)), np.zeros((n, T, 6)),
+                        np.zeros((n, T, self.reference.table.shape[2])))
+
+    def run(self, residual: np.ndarray | None = None, n_ticks: int = 50, log: bool = False,
+            swing_height: float = 0.15, swing_vel_weight: bool = False):
+        """Advance all live simulations ``n_ticks`` with the residual held.
+
+        Afterwards ``self.features`` (N, N_FEATURES) holds the ticks' summed reward
+        features (:mod:`tsloco.sim.tick_sums`), measured GRF sums included.
+        With ``log`` returns per-tick arrays (N, n_ticks, ·): ``tau`` (applied motor
+        torques), ``x`` and ``x_target`` (feet in the task-space frame; task space only),
+        ``qpos``/``qvel`` and ``ref`` (the reference row, :mod:`tsloco.references.table`
+        channels) at the start of each tick, and ``grf`` (the tick's measured GRF,
+        world frame, L xyz R xyz).
+        """
+        if residual is not None:
+            self.residual[:] = residual
+        logs = self._logs(n_ticks) if log else self._no_logs
+        numba.set_num_threads(min(self.threads, numba.config.NUMBA_NUM_THREADS))
+        _run(n_ticks, self.sims, self.cmd, self.reference.table, self.reference.speeds, self.dt,
+             self._control_gains, self.actuators, self.delay, self.motors, self.layout,
+             self.features, TickSumOptions(float(swing_height), bool(swing_vel_weight)), logs,
+             self.action == "task")
+        if log:
+            return {"tau": logs.tau, "x": logs.x, "x_target": logs.x_target, "qpos": logs.qpos,
+                    "qvel": logs.qvel, "grf": logs.grf, "ref": logs.ref}
+        return None

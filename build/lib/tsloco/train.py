@@ -1,0 +1,107 @@
+"""``python -m tsloco.train``: PPO (rsl-rl) on Cassie with task or joint actions.
+
+Paper, "RL problem" / "PPO hyperparameters". Examples::
+
+    python -m tsloco.train action=task seed=0..4      # 5 seeds as a Hydra multirun
+    python -m tsloco.train -m 'seed=range(5)' action=task,joint
+    python -m tsloco.train action=joint train.iterations=30 env.num_envs=32 env.workers=2
+    python -m tsloco.train resume=outputs/runs/<run> train.iterations=10
+
+``key=A..B`` (integers, inclusive) is turned into a multirun over A..B — Hydra alone
+would take it as the string 'A..B'. The configuration is composed and validated
+before Hydra creates any run directory; invalid values exit with a message.
+"""
+
+from __future__ import annotations
+
+import re
+import sys
+
+import hydra
+from omegaconf import DictConfig
+
+_RANGE = re.compile(r"^([\w.]+)=(-?\d+)\.\.(-?\d+)$")
+
+
+def rewrite_argv(argv: list[str]) -> list[str]:
+    """Expand ``key=A..B`` into Hydra's ``key=range(A,B+1)`` and switch to multirun;
+    ``resume=RUN`` writes into that run directory."""
+    out, multirun = [], any(a in ("-m", "--multirun") for a in argv)
+    for a in argv:
+        m = _RANGE.match(a)
+        if m:
+            k, lo, hi = m.group(1), int(m.group(2)), int(m.group(3))
+            if hi < lo:
+                raise SystemExit(f"error: empty range in {a!r}")
+            out.append(f"{k}=range({lo},{hi + 1})")
+            multirun = True
+        else:
+            out.append(a)
+    if multirun and not any(a in ("-m", "--multirun") for a in out):
+        out.insert(0, "-m")
+    resume = [a.split("=", 1)[1] for a in out if a.startswith("resume=")]
+    if resume and resume[0] not in ("null", "None", "") and not any(a.startswith("hydra.run.dir=") for a in out):
+        from tsloco.runs import CheckpointError, resolve
+
+        try:
+            run_dir, _ = resolve(resume[0])
+        except CheckpointError as exc:
+            raise SystemExit(f"error: resume: {exc}") from None
+        out += [f"hydra.run.dir={run_dir}", "hydra.output_subdir=.hydra_resume"]
+    return out
+
+
+def _sweep_values(value: str) -> list[str]:
+    m = re.match(r"^range\((-?\d+),\s*(-?\d+)\)$", value)
+    if m:
+        return [str(v) for v in range(int(m.group(1)), int(m.group(2)))]
+    return value.split(",") if "," in value and not value.startswith("[") else [value]
+
+
+def validate_overrides(argv: list[str]) -> None:
+    """Compose every swept value's configuration and validate it (no directories made)."""
+    from hydra.errors import HydraException
+    from omegaconf.errors import OmegaConfBaseException
+
+    from tsloco.config import ConfigError, compose, compose_error, validate
+
+    overrides = [a for a in argv if not a.startswith("-") and not a.startswith("hydra")]
+    sweeps = {i: _sweep_values(a.split("=", 1)[1]) for i, a in enumerate(overrides) if "=" in a}
+    base = [a.split("=", 1)[0] + "=" + sweeps[i][0] if i in sweeps else a for i, a in enumerate(overrides)]
+    variants = [base] + [base[:i] + [overrides[i].split("=", 1)[0] + "=" + v] + base[i + 1:]
+                         for i, vals in sweeps.items() for v in vals[1:]]
+    for ov in variants:
+        try:
+            cfg = compose("train", overrides=ov)
+            if cfg.resume:  # the resumed run's own configuration, with what may change on resume
+                from tsloco.runs import CheckpointError, resolve, saved_config
+                from tsloco.training.resume import override_keys, resumed_config
+
+                try:
+                    saved = saved_config(resolve(cfg.resume)[0])
+                except CheckpointError as exc:
+                    raise SystemExit(f"error: resume: {exc}") from None
+                cfg = resumed_config(saved, cfg, override_keys(ov))[0]
+            validate(cfg)
+        except (HydraException, OmegaConfBaseException) as exc:
+            raise SystemExit(f"error: {compose_error(exc)}") from None
+        except ConfigError as exc:
+            raise SystemExit(f"error: invalid configuration: {exc}") from None
+
+
+@hydra.main(config_path="conf", config_name="train", version_base=None)
+def _train(cfg: DictConfig) -> None:
+    from tsloco.training.train_run import train
+
+    train(cfg)
+
+
+def main() -> None:
+    argv = rewrite_argv(sys.argv[1:])
+    validate_overrides(argv)
+    sys.argv = [sys.argv[0]] + argv
+    _train()
+
+
+if __name__ == "__main__":
+    main()

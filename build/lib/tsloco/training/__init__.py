@@ -1,0 +1,1 @@
+"""Training: rsl-rl PPO runner, policy head, configuration and run files."""

@@ -1,0 +1,107 @@
+"""Writing a run directory's files: atomic checkpoints, ``metrics.csv``, ``manifest.json``.
+
+Reading them (resolving ``resume=`` / ``checkpoint=``, the saved configuration, the
+metrics) is :mod:`tsloco.runs`'.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import platform
+import subprocess
+import sys
+import time
+from importlib import metadata
+
+PACKAGES = ("tsloco", "mujoco", "mujoco-menagerie", "pin", "torch", "rsl-rl-lib", "hydra-core",
+            "rerun-sdk", "numpy", "numba", "pandas", "gymnasium")
+
+
+def git_sha() -> dict:
+    here = os.path.dirname(os.path.abspath(__file__))
+    try:
+        sha = subprocess.run(["git", "rev-parse", "HEAD"], cwd=here, capture_output=True, text=True,
+                             timeout=10).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain"], cwd=here, capture_output=True, text=True,
+                               timeout=10).stdout.strip() != ""
+        return {"git_sha": sha or "unknown", "git_dirty": dirty}
+    except (OSError, subprocess.SubprocessError):
+        return {"git_sha": "unknown", "git_dirty": None}
+
+
+def write_manifest(run_dir: str, reference_hash: str, extra: dict | None = None) -> str:
+    versions = {}
+    for p in PACKAGES:
+        try:
+            versions[p] = metadata.version(p)
+        except metadata.PackageNotFoundError:
+            versions[p] = None
+    man = {**git_sha(), "packages": versions, "python": sys.version.split()[0],
+           "reference_library_hash": reference_hash, "command": " ".join(sys.argv),
+           "host": platform.node(), "cpus": os.cpu_count(), "started": time.strftime("%Y-%m-%dT%H:%M:%S"),
+           **(extra or {})}
+    path = os.path.join(run_dir, "manifest.json")
+    tmp = path + ".tmp"
+    with open(tmp, "w") as f:
+        json.dump(man, f, indent=2)
+    os.replace(tmp, path)
+    return path
+
+
+def atomic_torch_save(obj, path: str) -> None:
+    tmp = f"{path}.tmp{os.getpid()}"
+    import torch
+
+    torch.save(obj, tmp)
+    os.replace(tmp, path)
+
+
+class MetricsCSV:
+    """metrics.csv with a fixed column set; appends (resume) keep the header."""
+
+    def __init__(self, path: str):
+        self.path = path
+        self.fields = None
+        if os.path.exists(path) and os.path.getsize(path) > 0:
+            with open(path, newline="") as f:
+                self.fields = next(csv.reader(f))
+
+    def write(self, row: dict) -> None:
+        new = self.fields is None
+        if new:
+            self.fields = list(row)
+        with open(self.path, "a", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=self.fields, extrasaction="ignore")
+            if new:
+                w.writeheader()
+            w.writerow(row)
+            f.flush()
+            os.fsync(f.fileno())
+
+    def truncate(self, iteration: int) -> tuple[int, int]:
+        """Keep the rows up to ``iteration`` (a checkpoint's); drop later, repeated and
+        malformed ones (a kill mid-write). Atomic; returns (rows before, rows kept)."""
+        if self.fields is None:
+            return 0, 0
+        with open(self.path, newline="") as f:
+            rows = list(csv.reader(f))[1:]
+        kept, seen = [], set()
+        for r in rows:
+            try:
+                it = int(r[self.fields.index("iteration")])
+            except (ValueError, IndexError):
+                continue
+            if len(r) == len(self.fields) and it <= iteration and it not in seen:
+                kept.append(r)
+                seen.add(it)
+        tmp = f"{self.path}.tmp{os.getpid()}"
+        with open(tmp, "w", newline="") as f:
+            w = csv.writer(f)
+            w.writerow(self.fields)
+            w.writerows(kept)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, self.path)
+        return len(rows), len(kept)
