@@ -12,7 +12,7 @@ from tsloco import bench
 def test_training_like_trajectories_replay_bare_to_the_same_states(action):
     r = bench._training_states(action, threads=2, reps=1)
     assert r["replay_drift"] < 1e-9
-    assert r["loop"] > 0 and r["bare"] > 0
+    assert r["loop"] > 0 and r["bare"] > 0 and r["ratio"] > 0
 
 
 def test_controlled_and_bare_pairs_share_the_trajectory():

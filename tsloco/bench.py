@@ -226,7 +226,9 @@ def _training_states(action: str, threads: int, reps: int) -> dict:
     environment's envs from its initial states (random speed and phase), actions drawn
     like the untrained policy's (N(0, e^log_std) clipped to [−1, 1]), ``STEPS`` policy
     steps without resets (robots fall as early in training); the bare replay is
-    ``mujoco.rollout`` of the applied controls from the same states on ``threads`` threads."""
+    ``mujoco.rollout`` of the applied controls from the same states on ``threads`` threads.
+    ``loop`` / ``bare``: the best of ``reps`` (steps/s); ``ratio``: the median over the
+    ``reps`` pairs, each bare replay timed right after its loop run."""
     from tsloco.config import compose, make_env
 
     cfg = compose("train", [f"action={action}", "log.rerun=false", f"env.workers={int(threads)}"])
@@ -252,20 +254,23 @@ def _training_states(action: str, threads: int, reps: int) -> dict:
     u = np.zeros((env.num_envs, tau.shape[1], m.nu))
     u[:, :, loop.idx.actuator] = tau / loop.idx.gear
     datas = [mujoco.MjData(m) for _ in range(threads)]
-    best_loop = best_bare = np.inf
+    import statistics
+
+    pairs = []  # (loop, bare) seconds, timed one right after the other
     for _ in range(reps):
         restart()
         t = time.perf_counter()
         for r in residuals:
             loop.run(r, TICKS)
-        best_loop = min(best_loop, time.perf_counter() - t)
+        t_loop = time.perf_counter() - t
         t = time.perf_counter()
         state, _ = mujoco.rollout.rollout([m] * env.num_envs, datas, x0, u, persistent_pool=True)
-        best_bare = min(best_bare, time.perf_counter() - t)
+        pairs.append((t_loop, time.perf_counter() - t))
     drift = float(np.max(np.abs(state[:, -1, 1:1 + m.nq] - final)))
     n = env.num_envs * STEPS
     fallen = float(np.mean(final[:, 2] < 0.6))
-    return {"loop": n / best_loop, "bare": n / best_bare, "replay_drift": drift, "fallen": fallen}
+    return {"loop": n / min(p[0] for p in pairs), "bare": n / min(p[1] for p in pairs),
+            "ratio": statistics.median(b / lp for lp, b in pairs), "replay_drift": drift, "fallen": fallen}
 
 
 def _train_samples_per_s(action: str, iterations: int = 4, workers: int | None = None, bare=None) -> dict:
@@ -380,7 +385,7 @@ def run(reps: int = 5, envs: int = 32, threads: int | None = None, train: bool =
         r = _training_states(action, threads, reps)
         out[f"{action}_training_states_steps_per_s_all_cores"] = r["loop"]
         out[f"bare_{action}_training_states_steps_per_s_all_cores"] = r["bare"]
-        out[f"{action}_training_states_ratio_all_cores"] = r["loop"] / r["bare"]
+        out[f"{action}_training_states_ratio_all_cores"] = r["ratio"]  # median of the paired ratios
         out[f"{action}_training_states_replay_drift_m"] = r["replay_drift"]
         out[f"{action}_training_states_fallen"] = r["fallen"]  # pelvis below 0.6 m at the end
     if train:
