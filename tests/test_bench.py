@@ -51,3 +51,24 @@ def test_iteration_breakdown_times_every_part_and_puts_the_objects_back(tmp_path
     assert cassie_env.reward_terms is rewards
     assert "run" not in vars(env.loop) and "update" not in vars(runner.alg) and "_observe" not in vars(env)
     assert runner.current_learning_iteration == 1
+
+
+def test_the_tables_print_every_figure_of_a_result(capsys):
+    """The human-readable output of a full result (this JSON's keys, made-up values)."""
+    keys = ["task_steps_per_s", "bare_task_trajectory_steps_per_s", "task_ratio", "joint_steps_per_s",
+            "bare_joint_trajectory_steps_per_s", "joint_ratio", "bare_steps_per_s", "bare_all_cores_steps_per_s",
+            "task_steps_per_s_all_cores", "joint_steps_per_s_all_cores", "task_pinocchio_steps_per_s",
+            "task_python_loop_compiled_controller_steps_per_s", "task_python_loop_numpy_steps_per_s"]
+    res = {k: 100.0 + i for i, k in enumerate(keys)}
+    for action in ("task", "joint"):
+        res.update({f"{action}_training_states_steps_per_s_all_cores": 90.0,
+                    f"bare_{action}_training_states_steps_per_s_all_cores": 100.0,
+                    f"{action}_training_states_ratio_all_cores": 0.9, f"train_samples_per_s_{action}": 80.0,
+                    f"train_ratio_{action}": 0.8, f"train_collect_s_{action}": 3.0, f"train_learn_s_{action}": 0.2,
+                    f"train_samples_per_s_{action}_workers1": 50.0,
+                    f"train_breakdown_s_{action}": {"total": 4.0, **{label: 0.4 for label, _, _ in bench.PARTS}}})
+    res["all_cores"] = {"threads": 2, "num_envs": 32}
+    bench.print_tables(res, train_workers=[1])
+    out = capsys.readouterr().out
+    assert "joint PD (compiled loop)" in out and "0.80" in out and "env.workers=1" in out
+    assert "the rest (the env's and the runner's own Python)" in out and "30%" in out  # 4.0 − 7 × 0.4

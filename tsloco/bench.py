@@ -448,6 +448,11 @@ def main(argv=None) -> None:
     if args.json:
         print(json.dumps(res))
         return
+    print_tables(res, args.train_workers)
+
+
+def print_tables(res: dict, train_workers=()) -> None:
+    """The human-readable form of a :func:`run` (or :func:`summarize`) result."""
     tab = Table(title="policy steps/s (50 ticks at 2 kHz each), one core unless noted")
     for col in ("path", "steps/s", "ratio to bare"):
         tab.add_column(col)
@@ -477,7 +482,7 @@ def main(argv=None) -> None:
             tab.add_row(f"training ({action}; collect {res[f'train_collect_s_{action}']:.1f} s + "
                         f"learn {res[f'train_learn_s_{action}']:.1f} s per iteration)",
                         f"{res[f'train_samples_per_s_{action}']:.0f}", f"{res[f'train_ratio_{action}']:.2f} (all cores)")
-        for w in args.train_workers:
+        for w in train_workers:
             key = f"train_samples_per_s_{action}_workers{w}"
             if key in res:
                 tab.add_row(f"training ({action}, env.workers={w})", f"{res[key]:.0f}", "")
@@ -490,6 +495,8 @@ def main(argv=None) -> None:
                 parts.add_column(col)
             for label, _, _ in PARTS:
                 parts.add_row(label, f"{b[label]:.2f}", f"{b[label] / b['total']:.0%}")
+            rest = b["total"] - sum(b[label] for label, _, _ in PARTS)
+            parts.add_row("the rest (the env's and the runner's own Python)", f"{rest:.2f}", f"{rest / b['total']:.0%}")
             parts.add_row("whole iteration", f"{b['total']:.2f}", "100%")
             Console().print(parts)
 
