@@ -29,7 +29,7 @@ from tsloco.sim import tick_sums
 from tsloco.env.init_state import INIT_JOINT_VEL, InitialStates
 from tsloco.env.rewards import TERMS, RewardConfig, reward_terms, total_reward
 from tsloco.sim.batch import ACTIONS, BatchLoop
-from tsloco.env.observation import OBS_DIM, OBS_LAYOUT, observe
+from tsloco.env.observation import OBS_DIM, OBS_LAYOUT, base_pose, observe
 from tsloco.robot.model import SimVariant
 from tsloco.references.table import RefTable
 from tsloco.robot.state import check_frame, pelvis_tilt_deg
@@ -149,7 +149,7 @@ class CassieVecEnv(VecEnv):
 
     def tilt_deg(self) -> np.ndarray:
         """Angle (deg) between each pelvis's z axis and the world's: cos = 1 − 2(x² + y²)."""
-        return pelvis_tilt_deg(np.array([d.qpos[3:7] for d in self.loop.datas]))
+        return pelvis_tilt_deg(base_pose(self.loop)[:, 3:7])
 
     def get_observations(self) -> TensorDict:
         t = torch.as_tensor(self._obs, dtype=torch.float32)
@@ -167,12 +167,12 @@ class CassieVecEnv(VecEnv):
         reward = total_reward(terms, reward_cfg)
         self.prev_action = a
         self.episode_length_buf += 1
-        z = np.array([d.qpos[2] for d in self.loop.datas])
+        pose = base_pose(self.loop)
         diverged = ~self.loop.alive
-        fell = (z < self.cfg.fall_height) & ~diverged
+        fell = (pose[:, 2] < self.cfg.fall_height) & ~diverged
         tilted = np.zeros(self.num_envs, bool)
         if self.cfg.max_tilt_deg is not None:
-            tilted = (self.tilt_deg() > float(self.cfg.max_tilt_deg)) & ~diverged & ~fell
+            tilted = (pelvis_tilt_deg(pose[:, 3:7]) > float(self.cfg.max_tilt_deg)) & ~diverged & ~fell
         terminated = fell | tilted | diverged | bad
         time_out = (self.episode_length_buf.numpy() >= self.max_episode_length) & ~terminated
         reward = np.where(diverged | bad, 0.0, reward)
@@ -196,8 +196,8 @@ class CassieVecEnv(VecEnv):
 
     def step(self, actions: torch.Tensor):
         obs, reward, terminated, time_out, info = self.step_numpy(actions.detach().cpu().numpy())
-        log = {f"/reward/r_{k}": float(np.mean(v)) for k, v in info["terms"].items()}
-        log["/metrics/speed_error"] = float(np.mean(info["speed_error"]))
+        log = {f"/reward/r_{k}": float(v.mean()) for k, v in info["terms"].items()}
+        log["/metrics/speed_error"] = float(info["speed_error"].mean())
         extras = {"time_outs": torch.as_tensor(time_out), "log": log}
         dones = torch.as_tensor(terminated | time_out, dtype=torch.long)
         return (TensorDict({"policy": torch.as_tensor(obs, dtype=torch.float32)}, batch_size=[self.num_envs]),

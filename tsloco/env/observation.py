@@ -59,6 +59,22 @@ def _assemble(obs, fields, dims, speed, phase, motor_q, motor_d, passive_q, pass
         o[PHASE], o[PHASE + 1] = np.sin(ph), np.cos(ph)
 
 
+@njit(cache=True)
+def _base_pose(out, fields, dims):
+    for e in range(out.shape[0]):
+        qpos = numba.carray(as_ptr(fields[e, QPOS]), (dims[NQ],))
+        for i in range(7):
+            out[e, i] = qpos[i]
+
+
+def base_pose(loop: BatchLoop, out: np.ndarray | None = None) -> np.ndarray:
+    """(N, 7) base position and quaternion (w, x, y, z) of all of ``loop``'s simulations,
+    read straight from their ``mjData`` (for the terminations: height and tilt)."""
+    out = np.empty((loop.n, 7)) if out is None else out
+    _base_pose(out, loop.sims.fields, loop.sims.dims)
+    return out
+
+
 def observe(loop: BatchLoop, out: np.ndarray | None = None) -> np.ndarray:
     """(N, OBS_DIM) observations of all of ``loop``'s simulations at their current state."""
     out = np.empty((loop.n, OBS_DIM)) if out is None else out
