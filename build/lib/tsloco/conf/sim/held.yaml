@@ -1,8 +1,0 @@
-# @package sim
-# Pelvis welded at standing height over the floor: force tests.
-defaults:
-  - _self_            # first: the keys keep their order (name, weld_*, actuator)
-  - actuator: paper   # sim.actuator: conf/sim/actuator/paper.yaml
-name: held
-weld_height: 1.0059301   # pelvis height held by the weld (m); null = variant default
-weld_solref: [0.001, 1.0]  # weld stiffness (time constant s, damping ratio); 2 ticks is the stiffest stable

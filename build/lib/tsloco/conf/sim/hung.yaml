@@ -1,8 +1,0 @@
-# @package sim
-# Pelvis welded in the air, feet free: controller tests, as OSU does on hardware.
-defaults:
-  - _self_            # first: the keys keep their order (name, weld_*, actuator)
-  - actuator: paper   # sim.actuator: conf/sim/actuator/paper.yaml
-name: hung
-weld_height: 1.5   # pelvis height held by the weld (m); null = variant default
-weld_solref: [0.001, 1.0]  # weld stiffness (time constant s, damping ratio); 2 ticks is the stiffest stable

@@ -1,1 +1,0 @@
-"""Controllers: task-space inverse dynamics (paper) and the joint-space PD baseline."""

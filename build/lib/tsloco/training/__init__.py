@@ -1,1 +1,0 @@
-"""Training: rsl-rl PPO runner, policy head, configuration and run files."""
