@@ -23,9 +23,16 @@ from numba import njit
 from tsloco.dynamics.closure import LoopClosureError
 from tsloco.dynamics.libmujoco import mj_integratePos, mj_kinematics
 from tsloco.dynamics.linalg import DepWork, dep_work, dependent_map_into
-from tsloco.dynamics.mujoco_compiled import LegLayout, _dof_frame, _point_jac_add, _point_jac_into, _world_point
+from tsloco.dynamics.mujoco_compiled import LegLayout, leg_dof_frames_into, loop_rows_into
 
 MAX_ITER = 30  # as tsloco.dynamics.closure.close_loops
+
+
+def check_closed(worst: float, tol: float) -> None:
+    """Raise :class:`LoopClosureError` when :func:`close_loops_into` left a residual above
+    10³ ``tol`` (the rule of :func:`tsloco.dynamics.closure.close_loops`)."""
+    if not worst <= 1e3 * tol:
+        raise LoopClosureError(f"loop residual {worst:.3g} m after {MAX_ITER} iterations")
 
 
 class ClosureWork(NamedTuple):
@@ -57,18 +64,11 @@ def closure_work(lay, nv):
 def _leg_loops(xpos, xmat, xanchor, xaxis, lay, k, w):
     """``w.c`` = p1 − p2 of leg k's two loops and ``w.Jc`` over the leg's dofs
     (kinematics current)."""
-    dofs = lay.leg_dofs[k]
-    for i in range(dofs.shape[0]):
-        _dof_frame(dofs[i], lay.dof_kind, lay.dof_jnt, lay.dof_body, lay.dof_sub, xmat, xanchor, xaxis,
-                   w.axes[i], w.anchors[i])
+    leg_dof_frames_into(lay, k, xmat, xanchor, xaxis, w.axes, w.anchors)
     for s in range(2):
-        b1, b2 = lay.loop_body[k, s, 0], lay.loop_body[k, s, 1]
-        _world_point(xpos, xmat, b1, lay.loop_anchor[k, s, 0], w.p1)
-        _world_point(xpos, xmat, b2, lay.loop_anchor[k, s, 1], w.p2)
+        loop_rows_into(w.Jc, lay, k, s, w.full, xpos, xmat, w.axes, w.anchors, w.p1, w.p2)
         for r in range(3):
             w.c[3 * s + r] = w.p1[r] - w.p2[r]
-        _point_jac_into(w.Jc, 3 * s, w.p1, b1, dofs, w.full, w.axes, w.anchors, lay.moves, 1.0)
-        _point_jac_add(w.Jc, 3 * s, w.p2, b2, dofs, w.full, w.axes, w.anchors, lay.moves, -1.0)
 
 
 @njit(cache=True)
@@ -142,8 +142,7 @@ class LoopCloser:
         d.qpos[:] = qpos
         worst = close_loops_into(self.m._address, d._address, d.qpos, d.xpos, d.xmat, d.xanchor, d.xaxis,
                                  self.layout, self.tol, MAX_ITER, self.work)
-        if not worst <= 1e3 * self.tol:
-            raise LoopClosureError(f"loop residual {worst:.3g} m after {MAX_ITER} iterations")
+        check_closed(worst, self.tol)
         return d.qpos.copy()
 
     def dependent_velocity(self, qvel: np.ndarray) -> np.ndarray:

@@ -188,6 +188,27 @@ def _world_point(xpos, xmat, b, local, p):
     return p
 
 
+@njit(cache=True)
+def leg_dof_frames_into(lay, k, xmat, xanchor, xaxis, axes, anchors):
+    """World axis and anchor of each of leg k's dofs into ``axes``, ``anchors`` (n, 3)."""
+    dofs = lay.leg_dofs[k]
+    for c in range(dofs.shape[0]):
+        _dof_frame(dofs[c], lay.dof_kind, lay.dof_jnt, lay.dof_body, lay.dof_sub, xmat, xanchor, xaxis, axes[c],
+                   anchors[c])
+
+
+@njit(cache=True)
+def loop_rows_into(Jc, lay, k, s, cols, xpos, xmat, axes, anchors, p1, p2):
+    """Leg k's loop s: its two anchor points p1, p2 (world) and the rows 3s … 3s + 2 of the
+    loop-closure Jacobian J(p1) − J(p2) over the leg dofs ``cols`` (local indices)."""
+    b1, b2 = lay.loop_body[k, s, 0], lay.loop_body[k, s, 1]
+    dofs = lay.leg_dofs[k]
+    _world_point(xpos, xmat, b1, lay.loop_anchor[k, s, 0], p1)
+    _world_point(xpos, xmat, b2, lay.loop_anchor[k, s, 1], p2)
+    _point_jac_into(Jc, 3 * s, p1, b1, dofs, cols, axes, anchors, lay.moves, 1.0)
+    _point_jac_add(Jc, 3 * s, p2, b2, dofs, cols, axes, anchors, lay.moves, -1.0)
+
+
 class LegWork(NamedTuple):
     """Preallocated arrays of :func:`leg_task_dynamics_into` (the 2 kHz loop allocates
     nothing per tick): its outputs J (2, 3, 3), Lam (2, 3, 3), grav (2, 3), x (2, 3),
@@ -268,14 +289,9 @@ def leg_task_dynamics_into(data, lay, work):
         w_pel[r] = xmat[pelvis, 3 * r] * qvel[3] + xmat[pelvis, 3 * r + 1] * qvel[4] + xmat[pelvis, 3 * r + 2] * qvel[5]
     for k in range(2):
         dofs = leg_dofs[k]
-        for c in range(n):
-            _dof_frame(dofs[c], kind, jnt, body, sub, xmat, xanchor, xaxis, axes[c], anchors[c])
+        leg_dof_frames_into(lay, k, xmat, xanchor, xaxis, axes, anchors)
         for s in range(2):
-            b1, b2 = loop_body[k, s, 0], loop_body[k, s, 1]
-            _world_point(xpos, xmat, b1, loop_anchor[k, s, 0], p1)
-            _world_point(xpos, xmat, b2, loop_anchor[k, s, 1], p2)
-            _point_jac_into(Jc, 3 * s, p1, b1, dofs, active, axes, anchors, moves, 1.0)
-            _point_jac_add(Jc, 3 * s, p2, b2, dofs, active, axes, anchors, moves, -1.0)
+            loop_rows_into(Jc, lay, k, s, active, xpos, xmat, axes, anchors, p1, p2)
         Gam[:] = 0.0
         for i in range(nt):
             Gam[i, i] = 1.0

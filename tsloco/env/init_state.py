@@ -33,14 +33,14 @@ import numba
 import numpy as np
 from numba import njit, prange
 
-from tsloco.dynamics.closure import LoopClosureError
 from tsloco.dynamics.libmujoco import as_ptr, mj_forward, mj_resetDataKeyframe
-from tsloco.dynamics.mujoco_closure import MAX_ITER, close_loops_into, closure_work, dependent_velocity_into
+from tsloco.dynamics.mujoco_closure import (MAX_ITER, check_closed, close_loops_into, closure_work,
+                                            dependent_velocity_into)
 from tsloco.dynamics.mujoco_compiled import LegLayout
 from tsloco.references.library import SLICES, interpolate_into
 from tsloco.references.table import BASE_VX, BASE_VZ, Q_MOTOR, RefTable
 from tsloco.robot.state import RobotIndex
-from tsloco.sim.batch import FIELDS, NBODY, NJNT, NQ, NSITE, NV, QPOS, QVEL, SITE_XPOS, XANCHOR, XAXIS, XMAT, XPOS
+from tsloco.sim.batch import NBODY, NJNT, NQ, NSITE, NV, QPOS, QVEL, SITE_XPOS, XANCHOR, XAXIS, XMAT, XPOS, SimPointers
 
 BASE_VY = SLICES["base_vy"].start
 Q_MOTOR0 = Q_MOTOR.start  # the motor angles are channels Q_MOTOR0 … Q_MOTOR0 + 9
@@ -81,13 +81,14 @@ def initial_state_into(m_ptr, d_ptr, f, dims, speed, phase, noise, a, lay, w, ro
     xpos = numba.carray(as_ptr(f[XPOS]), (nbody, 3))
     xmat = numba.carray(as_ptr(f[XMAT]), (nbody, 9))
     site_xpos = numba.carray(as_ptr(f[SITE_XPOS]), (nsite, 3))
+    xanchor = numba.carray(as_ptr(f[XANCHOR]), (njnt, 3))
+    xaxis = numba.carray(as_ptr(f[XAXIS]), (njnt, 3))
     mj_resetDataKeyframe(m_ptr, d_ptr, 0)
     interpolate_into(a.table, a.speeds, speed, phase, row)
     qpos[:] = a.q_home
     for i in range(a.motor_qpos.shape[0]):
         qpos[a.motor_qpos[i]] = row[Q_MOTOR0 + i]
-    worst = close_loops_into(m_ptr, d_ptr, qpos, xpos, xmat, numba.carray(as_ptr(f[XANCHOR]), (njnt, 3)),
-                             numba.carray(as_ptr(f[XAXIS]), (njnt, 3)), lay, TOL, MAX_ITER, w)
+    worst = close_loops_into(m_ptr, d_ptr, qpos, xpos, xmat, xanchor, xaxis, lay, TOL, MAX_ITER, w)
     qvel[:] = 0.0  # the kinematics are now those of the closed qpos
     if a.reference_joint_vel:
         h = PHASE_STEP
@@ -99,8 +100,7 @@ def initial_state_into(m_ptr, d_ptr, f, dims, speed, phase, noise, a, lay, w, ro
         for i in range(a.motor_dof.shape[0]):
             c = Q_MOTOR0 + i
             qvel[a.motor_dof[i]] = (after[c] - before[c]) / (2.0 * h * T)
-        dependent_velocity_into(qvel, xpos, xmat, numba.carray(as_ptr(f[XANCHOR]), (njnt, 3)),
-                                numba.carray(as_ptr(f[XAXIS]), (njnt, 3)), lay, w)
+        dependent_velocity_into(qvel, xpos, xmat, xanchor, xaxis, lay, w)
     if a.on_floor:
         lowest = np.inf
         for k in range(a.foot_site.shape[0]):
@@ -148,9 +148,7 @@ class InitialStates:
                                  bool(on_floor))
         self.layout = LegLayout.from_model(m)
         self.work = closure_work(self.layout, m.nv)
-        d = self.d
-        self._fields = np.array([getattr(d, f).ctypes.data for f in FIELDS], np.intp)
-        self._dims = np.array([m.nq, m.nv, m.nu, m.nbody, m.njnt, m.nsite, m.nsensordata, d.M.size], np.int64)
+        self._scratch = SimPointers.of(m, [self.d])
         self._row = np.empty(reference.table.shape[2])
 
     def draw(self, rng: np.random.Generator) -> np.ndarray:
@@ -160,9 +158,10 @@ class InitialStates:
 
     def sample(self, speed: float, phase: float, rng: np.random.Generator):
         """(qpos, qvel) for an episode starting at ``phase`` with command ``speed``."""
-        worst = initial_state_into(self.m._address, self.d._address, self._fields, self._dims, float(speed),
+        sims = self._scratch
+        worst = initial_state_into(sims.model, sims.data[0], sims.fields[0], sims.dims, float(speed),
                                    float(phase), self.draw(rng), self.arrays, self.layout, self.work, self._row)
-        _check(worst)
+        check_closed(worst, TOL)
         return self.d.qpos.copy(), self.d.qvel.copy()
 
     def reset_envs(self, loop, envs, speeds, phases, noise) -> None:
@@ -172,13 +171,8 @@ class InitialStates:
         state (delay lines, phase) is the caller's (:meth:`BatchLoop.restart`)."""
         envs = np.asarray(envs, np.int64)
         worst = np.empty(len(envs))
-        numba.set_num_threads(min(loop.threads, numba.config.NUMBA_NUM_THREADS))
+        loop.use_threads()
         reset_envs_into(loop.sims.model, loop.sims.data, loop.sims.fields, loop.sims.dims, envs,
                         np.asarray(speeds, float), np.asarray(phases, float), np.asarray(noise, float).reshape(-1, 6),
                         self.arrays, self.layout, worst)
-        _check(worst.max(initial=0.0))
-
-
-def _check(worst: float) -> None:
-    if not worst <= 1e3 * TOL:
-        raise LoopClosureError(f"loop residual {worst:.3g} m after {MAX_ITER} iterations")
+        check_closed(worst.max(initial=0.0), TOL)

@@ -62,8 +62,10 @@ class RefTable:
         """The kernel's view of a loaded :class:`~tsloco.references.library.ReferenceLibrary`."""
         return cls(lib.speeds, lib.periods, lib.table, name=f"library {lib.hash}", source_hash=lib.hash)
 
-    def period(self, speed: float) -> float:
-        return float(np.interp(speed, self.speeds, self.periods))
+    def period(self, speed):
+        """Gait period (s) at ``speed``: a float, or an array for an array of speeds."""
+        period = np.interp(speed, self.speeds, self.periods)
+        return float(period) if np.ndim(speed) == 0 else period
 
     @classmethod
     def standing(cls, m: mujoco.MjModel, period: float = 0.8) -> "RefTable":

@@ -63,6 +63,13 @@ class SimPointers(NamedTuple):
     fields: np.ndarray
     dims: np.ndarray
 
+    @classmethod
+    def of(cls, m: mujoco.MjModel, datas) -> "SimPointers":
+        """The pointers of model ``m`` and its ``mjData`` list ``datas``."""
+        dims = np.array([m.nq, m.nv, m.nu, m.nbody, m.njnt, m.nsite, m.nsensordata, datas[0].M.size], np.int64)
+        return cls(m._address, np.array([d._address for d in datas], np.intp),
+                   np.array([[getattr(d, f).ctypes.data for f in FIELDS] for d in datas], np.intp), dims)
+
 
 class Commands(NamedTuple):
     """Per simulation (N,): the policy's residual (N, 10), commanded speed, gait phase
@@ -210,12 +217,7 @@ class BatchLoop:
         self.reference = reference or RefTable.standing(self.m)
         self.dt = float(self.m.opt.timestep)
         self.threads = threads or numba.config.NUMBA_NUM_THREADS
-        m = self.m
-        dims = np.array([m.nq, m.nv, m.nu, m.nbody, m.njnt, m.nsite, m.nsensordata, self.datas[0].M.size],
-                        np.int64)
-        self.sims = SimPointers(m._address, np.array([d._address for d in self.datas], np.intp),
-                                np.array([[getattr(d, f).ctypes.data for f in FIELDS] for d in self.datas],
-                                         np.intp), dims)
+        self.sims = SimPointers.of(self.m, self.datas)
         self.cmd = Commands(np.zeros((n_envs, 10)), np.zeros(n_envs), np.zeros(n_envs),
                             np.full(n_envs, self.reference.period(0.0)), np.ones(n_envs, np.bool_))
         # the same arrays under their own names
@@ -260,8 +262,12 @@ class BatchLoop:
         self.delay.buffers[envs] = 0.0
         self.delay.heads[envs] = 0
         self.speed[envs], self.phase[envs] = speeds, np.asarray(phases, float) % 1.0
-        self.period[envs] = np.interp(speeds, self.reference.speeds, self.reference.periods)
+        self.period[envs] = self.reference.period(speeds)
         self.alive[envs] = True
+
+    def use_threads(self) -> None:
+        """numba's thread count for this loop's parallel calls (``threads``, at most numba's)."""
+        numba.set_num_threads(min(self.threads, numba.config.NUMBA_NUM_THREADS))
 
     def _logs(self, T: int, on: bool = True) -> TickLogs:
         m, n = self.m, self.n
@@ -284,7 +290,7 @@ class BatchLoop:
         if residual is not None:
             self.residual[:] = residual
         logs = self._logs(n_ticks) if log else self._no_logs
-        numba.set_num_threads(min(self.threads, numba.config.NUMBA_NUM_THREADS))
+        self.use_threads()
         _run(n_ticks, self.sims, self.cmd, self.reference.table, self.reference.speeds, self.dt,
              self._control_gains, self.actuators, self.delay, self.motors, self.layout,
              self.features, TickSumOptions(float(swing_height), bool(swing_vel_weight)), logs,
