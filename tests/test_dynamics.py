@@ -182,3 +182,29 @@ def test_kernel_reads_mujocos_mass_matrix_entries(robot, rng):
         read = np.where(lay.M_adr >= 0, d.M[np.maximum(lay.M_adr, 0)], 0.0)
         np.testing.assert_array_equal(read, dense)
         assert np.all(dense[lay.M_adr < 0] == 0.0)
+
+
+def test_leg_kernel_compiled_for_cassies_sizes_is_the_generic_one(robot, rng):
+    """The 2 kHz leg kernel runs a copy compiled with Cassie's leg sizes as constants
+    (``CASSIE_LEG``, loops unrolled). It must give bitwise what the same code gives with
+    the sizes read at run time (the branch any other leg takes), at random states and in
+    both task-space frames."""
+    from numba import njit
+
+    from tsloco.dynamics.mujoco_compiled import (CASSIE_LEG, LegLayout, MjArrays, _leg_task_dynamics_sized,
+                                                 leg_task_dynamics_into, leg_work)
+
+    @njit
+    def run_time_sized(data, lay, work, n, nt, na):
+        _leg_task_dynamics_sized(data, lay, work, n, nt, na)
+
+    for pelvis_frame in (False, True):
+        lay = LegLayout.from_model(robot)._replace(pelvis_frame=pelvis_frame)
+        assert (lay.leg_dofs.shape[1], lay.task_l.shape[0], lay.task_l.shape[0] + lay.dep_l.shape[0]) == CASSIE_LEG
+        for _ in range(3):
+            d, _ = _mj(robot, *random_state(robot, rng))
+            fixed, generic = leg_work(lay), leg_work(lay)
+            leg_task_dynamics_into(MjArrays.of(d), lay, fixed)
+            run_time_sized(MjArrays.of(d), lay, generic, *CASSIE_LEG)  # int64 arguments, not constants
+            for name in ("J", "Lam", "grav", "x", "xd"):
+                np.testing.assert_array_equal(getattr(fixed, name), getattr(generic, name), err_msg=name)

@@ -15,12 +15,10 @@ from numba import njit
 
 
 
-@njit(cache=True)
-def spd_solve_into(A, B, L, X):
-    """X = A⁻¹ B for a small symmetric positive definite A (Cholesky; only A's lower
-    triangle is read), into the given L (n × n, the factor; its diagonal holds the
-    reciprocals 1 / L_jj) and X (n × m): no allocation, for the 2 kHz loop."""
-    n, m = A.shape[0], B.shape[1]
+@njit(cache=True, inline="always")
+def spd_solve_sized(A, B, L, X, n, m):
+    """:func:`spd_solve_into` for an n × n A and m right-hand sides given as arguments:
+    inlined, so that a caller passing sizes known when compiling gets its loops unrolled."""
     for j in range(n):
         s = A[j, j]
         for k in range(j):
@@ -46,6 +44,14 @@ def spd_solve_into(A, B, L, X):
             for k in range(i + 1, n):
                 s -= L[k, i] * X[k, c]
             X[i, c] = s * L[i, i]
+
+
+@njit(cache=True)
+def spd_solve_into(A, B, L, X):
+    """X = A⁻¹ B for a small symmetric positive definite A (Cholesky; only A's lower
+    triangle is read), into the given L (n × n, the factor; its diagonal holds the
+    reciprocals 1 / L_jj) and X (n × m): no allocation, for the 2 kHz loop."""
+    spd_solve_sized(A, B, L, X, A.shape[0], B.shape[1])
 
 
 @njit(cache=True)
@@ -93,11 +99,11 @@ def dep_work(nd, nt):
     return DepWork(np.empty((nd, nd)), np.empty((nd, nt)), np.empty((nd, nd)), np.empty((nd, nt)))
 
 
-@njit(cache=True)
-def dependent_map_into(Jc, nt, out, work):
-    """``out`` (nd × nt) = −(AᵀA)⁻¹ Aᵀ B with B = Jc[:, :nt], A = Jc[:, nt:] (no copies of
-    A, B; ``work``: a :class:`DepWork`)."""
-    nr, nd = Jc.shape[0], Jc.shape[1] - nt
+@njit(cache=True, inline="always")
+def dependent_map_sized(Jc, nr, nd, nt, out, work):
+    """:func:`dependent_map_into` for nr loop rows, nd dependent and nt independent dofs
+    given as arguments: inlined, so that sizes known when compiling unroll its loops
+    (the same operations in the same order)."""
     AtA, AtB, L, X = work
     AtA[:] = 0.0
     AtB[:] = 0.0
@@ -108,10 +114,17 @@ def dependent_map_into(Jc, nt, out, work):
                 AtA[i, j] += a * Jc[r, nt + j]
             for j in range(nt):
                 AtB[i, j] += a * Jc[r, j]
-    spd_solve_into(AtA, AtB, L, X)
+    spd_solve_sized(AtA, AtB, L, X, nd, nt)
     for i in range(nd):
         for j in range(nt):
             out[i, j] = -X[i, j]
+
+
+@njit(cache=True)
+def dependent_map_into(Jc, nt, out, work):
+    """``out`` (nd × nt) = −(AᵀA)⁻¹ Aᵀ B with B = Jc[:, :nt], A = Jc[:, nt:] (no copies of
+    A, B; ``work``: a :class:`DepWork`)."""
+    dependent_map_sized(Jc, Jc.shape[0], Jc.shape[1] - nt, nt, out, work)
 
 
 @njit(cache=True)

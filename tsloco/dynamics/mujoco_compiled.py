@@ -18,7 +18,7 @@ import mujoco
 import numpy as np
 from numba import njit
 
-from tsloco.dynamics.linalg import (DepWork, OpSpaceWork, dep_work, dependent_map_into,
+from tsloco.dynamics.linalg import (DepWork, OpSpaceWork, dep_work, dependent_map_sized,
                                     leg_operational_space3_into, op_space_work)
 from tsloco.dynamics.core import Partition
 from tsloco.dynamics.mujoco_backend import GRAVITY, loop_equalities
@@ -26,6 +26,11 @@ from tsloco.robot.model import SIDES
 from tsloco.robot.state import TASK_MOTORS, RobotIndex, check_frame, yaw_wxyz
 
 FREE_LIN, FREE_ROT, BALL, HINGE = 0, 1, 2, 3
+# Cassie's leg: 13 tree dofs, 3 task joints, 8 active dofs (the task joints and the 5
+# loop-dependent ones). The leg kernel is compiled for these sizes as constants, which
+# unrolls its loops: 3.9 → 3.4 µs per call (README, "Measured levers"); other sizes run
+# the same code with sizes read at run time.
+CASSIE_LEG = (13, 3, 8)
 
 
 class MjArrays(NamedTuple):
@@ -268,6 +273,18 @@ def leg_task_dynamics_into(data, lay, work):
     Γ restricted to the task joints is nonzero only on the task and dependent rows
     ("active" dofs), so only those columns of the Jacobians are formed.
     """
+    n, nt, na = lay.leg_dofs.shape[1], lay.task_l.shape[0], work.active.shape[0]
+    if n == CASSIE_LEG[0] and nt == CASSIE_LEG[1] and na == CASSIE_LEG[2]:
+        _leg_task_dynamics_sized(data, lay, work, CASSIE_LEG[0], CASSIE_LEG[1], CASSIE_LEG[2])
+    else:
+        _leg_task_dynamics_sized(data, lay, work, n, nt, na)
+
+
+@njit(cache=True, inline="always")
+def _leg_task_dynamics_sized(data, lay, work, n, nt, na):
+    """:func:`leg_task_dynamics_into` for n leg dofs, nt task and na active dofs given as
+    arguments: inlined, so that Cassie's sizes (:data:`CASSIE_LEG`), known when compiling,
+    unroll its loops (the same operations in the same order: bitwise the same)."""
     # every field unpacked once: the inner loops then index plain arrays
     qpos, qvel, M, xpos, xmat, xanchor, xaxis, site_xpos, com = data
     (leg_dofs, dep_l, task_l, kind, jnt, body, sub, moves, subtree_mass, loop_body, loop_anchor,
@@ -282,9 +299,6 @@ def leg_task_dynamics_into(data, lay, work):
         heading_into(qpos[3:7], R_h)
     x_out[:] = 0.0
     xd_out[:] = 0.0
-    n = leg_dofs.shape[1]
-    nt = task_l.shape[0]
-    na = active.shape[0]
     for r in range(3):
         w_pel[r] = xmat[pelvis, 3 * r] * qvel[3] + xmat[pelvis, 3 * r + 1] * qvel[4] + xmat[pelvis, 3 * r + 2] * qvel[5]
     for k in range(2):
@@ -295,7 +309,7 @@ def leg_task_dynamics_into(data, lay, work):
         Gam[:] = 0.0
         for i in range(nt):
             Gam[i, i] = 1.0
-        dependent_map_into(Jc, nt, Gam[nt:], dep)
+        dependent_map_sized(Jc, 6, na - nt, nt, Gam[nt:], dep)
         # M_leg = Γᵀ (M Γ) and G_leg = Γᵀ G over the active dofs (M Γ first: 3 columns)
         G_leg[:] = 0.0
         for i in range(na):
