@@ -53,7 +53,7 @@ class ControlGains(NamedTuple):
                    f(g.kd_orient), f(g.kp_joint10), f(g.kd_joint10), f(g.theta_ref()), f(g.xd_ref_swing))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def task_space_torque_into(tau, J, Lam, grav, x, xd, x_tgt, F_ref, phi, kp_sw, kd_sw, kp_st, kd_st,
                            xd_ref, w, a, f):
     """τ_ID into ``tau`` (10,) for both legs from per-leg J (2, 3, 3) on the task joints
@@ -83,7 +83,7 @@ def task_space_torque(J, Lam, grav, x, xd, x_tgt, F_ref, phi, kp_sw, kd_sw, kp_s
     return tau
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def orientation_torque_into(tau, q, qd, theta_tgt, kp_j, kd_j):
     """Joint PD on hip yaw and foot pitch into ``tau`` (10,; 0 elsewhere):
     θ_tgt (4,) = [L yaw, L foot, R yaw, R foot]."""
@@ -102,7 +102,7 @@ def orientation_torque(q, qd, theta_tgt, kp_j, kd_j):
     return tau
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def joint_pd_torque_into(tau, q, qd, q_tgt, kp, kd):
     """Joint-space baseline τ = K_P (q_tgt − q) − K_D q̇ for the 10 motors, into ``tau``."""
     for i in range(tau.shape[0]):
@@ -146,7 +146,7 @@ def controller_work(lay):
                           np.empty(4), np.empty(10), np.empty(3), np.empty(3), np.empty(10), leg)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def controller_torque_into(task, q, qd, ref, residual, data, lay, gains, work):
     """Commanded motor torques of one tick into ``work.tau`` (10,), with the feet x in
     ``work.leg.x`` and their targets in ``work.x_tgt`` (2, 3; zero in joint space);

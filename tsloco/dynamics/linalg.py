@@ -127,7 +127,7 @@ def dependent_map_into(Jc, nt, out, work):
     dependent_map_sized(Jc, Jc.shape[0], Jc.shape[1] - nt, nt, out, work)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def inv3_into(A, R):
     """R = A⁻¹ for a 3 × 3 matrix, by cofactors (R must not be A)."""
     c00 = A[1, 1] * A[2, 2] - A[1, 2] * A[2, 1]
@@ -169,7 +169,7 @@ def op_space_work():
     return OpSpaceWork(np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3)), np.empty(3))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def leg_operational_space3_into(J, M, G, Lam, g, work):
     """Λ = (J M⁻¹ Jᵀ)⁻¹ and the gravity term g = Λ J M⁻¹ G of one leg with three task
     joints (fixed-pelvis model), into ``Lam`` (3, 3) and ``g`` (3,); ``work``: an

@@ -138,7 +138,7 @@ def _mass_addresses(m: mujoco.MjModel, leg_dofs: np.ndarray, active: np.ndarray)
     return full[dofs[:, :, None], dofs[:, None, :]].astype(np.int64) - 1
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def heading_into(q, R):
     """R (3, 3) = the heading rotation (yaw only) of the quaternion q (wxyz)."""
     yaw = yaw_wxyz(q[0], q[1], q[2], q[3])
@@ -155,7 +155,7 @@ def heading_from_quat(q):
     return R
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _dof_frame(j, kind, jnt, body, sub, xmat, xanchor, xaxis, axis, anchor):
     """World axis and anchor of dof j (written into ``axis``/``anchor``)."""
     for r in range(3):
@@ -166,7 +166,7 @@ def _dof_frame(j, kind, jnt, body, sub, xmat, xanchor, xaxis, axis, anchor):
         anchor[r] = xanchor[jnt[j], r]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _point_jac_add(J, row, p, b, dofs, cols, axes, anchors, moves, sign):
     """J[row:row+3, i] += sign · ∂p/∂q for the leg dofs cols[i], p a world point on body b
     (column = axis × (p − anchor) if the dof moves body b)."""
@@ -180,20 +180,20 @@ def _point_jac_add(J, row, p, b, dofs, cols, axes, anchors, moves, sign):
             J[row + 2, i] += sign * (a[0] * r1 - a[1] * r0)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _point_jac_into(J, row, p, b, dofs, cols, axes, anchors, moves, sign):
     J[row:row + 3] = 0.0
     _point_jac_add(J, row, p, b, dofs, cols, axes, anchors, moves, sign)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _world_point(xpos, xmat, b, local, p):
     for r in range(3):
         p[r] = xpos[b, r] + xmat[b, 3 * r] * local[0] + xmat[b, 3 * r + 1] * local[1] + xmat[b, 3 * r + 2] * local[2]
     return p
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def leg_dof_frames_into(lay, k, xmat, xanchor, xaxis, axes, anchors):
     """World axis and anchor of each of leg k's dofs into ``axes``, ``anchors`` (n, 3)."""
     dofs = lay.leg_dofs[k]
@@ -202,7 +202,7 @@ def leg_dof_frames_into(lay, k, xmat, xanchor, xaxis, axes, anchors):
                    anchors[c])
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def loop_rows_into(Jc, lay, k, s, cols, xpos, xmat, axes, anchors, p1, p2):
     """Leg k's loop s: its two anchor points p1, p2 (world) and the rows 3s … 3s + 2 of the
     loop-closure Jacobian J(p1) − J(p2) over the leg dofs ``cols`` (local indices)."""
@@ -260,7 +260,7 @@ def leg_work(lay):
                    np.empty((3, nt)), np.empty(3), np.empty(3), dep_work(nd, nt), op_space_work())
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def leg_task_dynamics_into(data, lay, work):
     """Per-leg J_leg, Λ, gravity term (task joints), x and ẋ in the task-space frame,
     written into ``work`` (:class:`LegWork`: ``work.J``, ``.Lam``, ``.grav``, ``.x``,
@@ -277,7 +277,14 @@ def leg_task_dynamics_into(data, lay, work):
     if n == CASSIE_LEG[0] and nt == CASSIE_LEG[1] and na == CASSIE_LEG[2]:
         _leg_task_dynamics_sized(data, lay, work, CASSIE_LEG[0], CASSIE_LEG[1], CASSIE_LEG[2])
     else:
-        _leg_task_dynamics_sized(data, lay, work, n, nt, na)
+        _leg_task_dynamics_any(data, lay, work, n, nt, na)
+
+
+@njit(cache=True)
+def _leg_task_dynamics_any(data, lay, work, n, nt, na):
+    """The kernel for any leg sizes (read at run time): compiled once, apart, so that
+    the callers that inline :func:`leg_task_dynamics_into` inline one copy, not two."""
+    _leg_task_dynamics_sized(data, lay, work, n, nt, na)
 
 
 @njit(cache=True, inline="always")

@@ -71,7 +71,7 @@ def interpolate(table, speeds, v, phase):
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def interpolate_into(table, speeds, v, phase, out):
     """Channels at speed ``v`` and ``phase`` (scalars) into ``out`` (n_channels,).
 

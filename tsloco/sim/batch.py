@@ -110,81 +110,90 @@ class TickLogs(NamedTuple):
     ref: np.ndarray
 
 
-@njit(parallel=True, cache=True)
-def _run(n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, motors, layout, sums, opts,
-         logs, task):
-    # arrays written inside the prange are unpacked here, outside it: numba 0.68 silently
-    # drops element writes made through a NamedTuple's array attribute inside a prange
-    # (tests/test_env.py replays the delay line and phase against the Python path); the
-    # per-simulation workspaces made inside it are written only by the functions it calls,
-    # which is not affected
-    phase, alive, heads = cmd.phase, cmd.alive, delay.heads
+@njit(cache=True)
+def _run_sim(e, n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, motors, layout, sums, opts,
+             logs, task, phase, alive, heads):
+    """Simulation ``e``'s ``n_ticks`` ticks (the loop of the module docstring). One call per
+    simulation and policy step: the per-tick functions are inlined into it (``inline=
+    "always"``), which spares the per-call cost of passing the layout's and workspaces'
+    arrays (reference counts) every tick."""
     log_on, log_tau, log_x, log_x_target, log_qpos, log_qvel, log_grf, log_ref = logs
     dims = sims.dims
     nq, nv, nu, nbody, njnt, nsite = dims[NQ], dims[NV], dims[NU], dims[NBODY], dims[NJNT], dims[NSITE]
+    m_ptr, d_ptr, f = sims.model, sims.data[e], sims.fields[e]
+    qpos = numba.carray(as_ptr(f[QPOS]), (nq,))
+    qvel = numba.carray(as_ptr(f[QVEL]), (nv,))
+    ctrl = numba.carray(as_ptr(f[CTRL]), (nu,))
+    site_xpos = numba.carray(as_ptr(f[SITE_XPOS]), (nsite, 3))
+    qacc = numba.carray(as_ptr(f[QACC]), (nv,))
+    site_xmat = numba.carray(as_ptr(f[SITE_XMAT]), (nsite, 9))
+    sensordata = numba.carray(as_ptr(f[SENSORDATA]), (dims[NSENSORDATA],))
+    data = MjArrays(qpos, qvel, numba.carray(as_ptr(f[MASS]), (dims[NM],)),
+                    numba.carray(as_ptr(f[XPOS]), (nbody, 3)),
+                    numba.carray(as_ptr(f[XMAT]), (nbody, 9)),
+                    numba.carray(as_ptr(f[XANCHOR]), (njnt, 3)),
+                    numba.carray(as_ptr(f[XAXIS]), (njnt, 3)), site_xpos,
+                    numba.carray(as_ptr(f[SUBTREE_COM]), (nbody, 3)))
+    vel6 = np.empty(6)
+    site_vel = np.empty((2, 3))
+    grf = np.empty(6)
+    acc = sums[e]
+    acc[:] = 0.0
+    q = np.empty(10)
+    qd = np.empty(10)
+    ref = np.empty(table.shape[2])
+    applied = np.empty(10)
+    work = controller_work(layout)  # everything the controller writes: no allocation per tick
+    for t in range(n_ticks):
+        mj_step1(m_ptr, d_ptr)
+        for i in range(10):
+            q[i] = qpos[motors.qpos[i]]
+            qd[i] = qvel[motors.dof[i]]
+        interpolate_into(table, speeds, cmd.speed[e], phase[e], ref)
+        for k in range(2):
+            mj_objectVelocity(m_ptr, d_ptr, OBJ_SITE, layout.foot_site[k], vel6.ctypes.data, 0)
+            site_vel[k] = vel6[3:6]
+        accumulate_features(acc, qpos, qvel, qacc, site_xpos, site_xmat, site_vel, layout.foot_site,
+                            ref, opts)
+        controller_torque_into(task, q, qd, ref, cmd.residual[e], data, layout, gains, work)
+        heads[e] = actuate_into(applied, work.tau, qd, actuators.tau_max, actuators.omega_max,
+                                delay.buffers[e], heads[e], actuators.speed_limit)
+        for i in range(10):
+            ctrl[actuators.actuator_id[i]] = applied[i] / actuators.gear[i]
+        if log_on:
+            log_x[e, t] = work.leg.x.ravel()
+            log_x_target[e, t] = work.x_tgt.ravel()
+            log_qpos[e, t] = qpos
+            log_qvel[e, t] = qvel
+            log_ref[e, t] = ref
+            log_tau[e, t] = applied
+        mj_step2(m_ptr, d_ptr)
+        add_grf(acc, sensordata, motors.grf_adr, grf)  # this step's GRF
+        if log_on:
+            log_grf[e, t] = grf
+        phase[e] = (phase[e] + dt / cmd.period[e]) % 1.0
+        ok = True
+        for i in range(nv):
+            if not np.isfinite(qvel[i]) or abs(qvel[i]) > 1e4:
+                ok = False
+        if not ok:
+            alive[e] = False
+            break
+    mj_kinematics(m_ptr, d_ptr)  # positions (sites) consistent with the final qpos
+
+
+@njit(parallel=True, cache=True)
+def _run(n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, motors, layout, sums, opts,
+         logs, task):
+    # arrays written by the simulations are unpacked here, outside the prange: numba 0.68
+    # silently drops element writes made through a NamedTuple's array attribute inside a
+    # prange (tests/test_env.py replays the delay line and phase against the Python path);
+    # _run_sim, a plain compiled function, is not affected
+    phase, alive, heads = cmd.phase, cmd.alive, delay.heads
     for e in prange(sims.data.shape[0]):
-        if not alive[e]:
-            continue
-        m_ptr, d_ptr, f = sims.model, sims.data[e], sims.fields[e]
-        qpos = numba.carray(as_ptr(f[QPOS]), (nq,))
-        qvel = numba.carray(as_ptr(f[QVEL]), (nv,))
-        ctrl = numba.carray(as_ptr(f[CTRL]), (nu,))
-        site_xpos = numba.carray(as_ptr(f[SITE_XPOS]), (nsite, 3))
-        qacc = numba.carray(as_ptr(f[QACC]), (nv,))
-        site_xmat = numba.carray(as_ptr(f[SITE_XMAT]), (nsite, 9))
-        sensordata = numba.carray(as_ptr(f[SENSORDATA]), (dims[NSENSORDATA],))
-        data = MjArrays(qpos, qvel, numba.carray(as_ptr(f[MASS]), (dims[NM],)),
-                        numba.carray(as_ptr(f[XPOS]), (nbody, 3)),
-                        numba.carray(as_ptr(f[XMAT]), (nbody, 9)),
-                        numba.carray(as_ptr(f[XANCHOR]), (njnt, 3)),
-                        numba.carray(as_ptr(f[XAXIS]), (njnt, 3)), site_xpos,
-                        numba.carray(as_ptr(f[SUBTREE_COM]), (nbody, 3)))
-        vel6 = np.empty(6)
-        site_vel = np.empty((2, 3))
-        grf = np.empty(6)
-        acc = sums[e]
-        acc[:] = 0.0
-        q = np.empty(10)
-        qd = np.empty(10)
-        ref = np.empty(table.shape[2])
-        applied = np.empty(10)
-        work = controller_work(layout)  # everything the controller writes: no allocation per tick
-        for t in range(n_ticks):
-            mj_step1(m_ptr, d_ptr)
-            for i in range(10):
-                q[i] = qpos[motors.qpos[i]]
-                qd[i] = qvel[motors.dof[i]]
-            interpolate_into(table, speeds, cmd.speed[e], phase[e], ref)
-            for k in range(2):
-                mj_objectVelocity(m_ptr, d_ptr, OBJ_SITE, layout.foot_site[k], vel6.ctypes.data, 0)
-                site_vel[k] = vel6[3:6]
-            accumulate_features(acc, qpos, qvel, qacc, site_xpos, site_xmat, site_vel, layout.foot_site,
-                                ref, opts)
-            controller_torque_into(task, q, qd, ref, cmd.residual[e], data, layout, gains, work)
-            heads[e] = actuate_into(applied, work.tau, qd, actuators.tau_max, actuators.omega_max,
-                                    delay.buffers[e], heads[e], actuators.speed_limit)
-            for i in range(10):
-                ctrl[actuators.actuator_id[i]] = applied[i] / actuators.gear[i]
-            if log_on:
-                log_x[e, t] = work.leg.x.ravel()
-                log_x_target[e, t] = work.x_tgt.ravel()
-                log_qpos[e, t] = qpos
-                log_qvel[e, t] = qvel
-                log_ref[e, t] = ref
-                log_tau[e, t] = applied
-            mj_step2(m_ptr, d_ptr)
-            add_grf(acc, sensordata, motors.grf_adr, grf)  # this step's GRF
-            if log_on:
-                log_grf[e, t] = grf
-            phase[e] = (phase[e] + dt / cmd.period[e]) % 1.0
-            ok = True
-            for i in range(nv):
-                if not np.isfinite(qvel[i]) or abs(qvel[i]) > 1e4:
-                    ok = False
-            if not ok:
-                alive[e] = False
-                break
-        mj_kinematics(m_ptr, d_ptr)  # positions (sites) consistent with the final qpos
+        if alive[e]:
+            _run_sim(e, n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, motors, layout, sums,
+                     opts, logs, task, phase, alive, heads)
 
 
 class BatchLoop:
