@@ -294,8 +294,9 @@ def _leg_task_dynamics_sized(data, lay, work, n, nt, na):
     unroll its loops (the same operations in the same order: bitwise the same)."""
     # every field unpacked once: the inner loops then index plain arrays
     qpos, qvel, M, xpos, xmat, xanchor, xaxis, site_xpos, com = data
-    (leg_dofs, dep_l, task_l, kind, jnt, body, sub, moves, subtree_mass, loop_body, loop_anchor,
-     foot_site, foot_body, M_adr, pelvis, pelvis_frame) = lay
+    # (the dof frames and loop rows read theirs from ``lay``: leg_dof_frames_into, loop_rows_into)
+    (leg_dofs, _, _, _, _, body, _, moves, subtree_mass, _, _, foot_site, foot_body, M_adr, pelvis,
+     pelvis_frame) = lay
     (J_out, L_out, g_out, x_out, xd_out, R_h, active, w_pel, axes, anchors, p1, p2, full, Jc, Gam, MG,
      M_leg, G_leg, J_site, J_w, v, dp, dep, op) = work
     if pelvis_frame:
