@@ -23,7 +23,7 @@ from numba import njit
 from tsloco.dynamics.closure import LoopClosureError
 from tsloco.dynamics.libmujoco import mj_integratePos, mj_kinematics
 from tsloco.dynamics.linalg import DepWork, dep_work, dependent_map_into
-from tsloco.dynamics.mujoco_compiled import LegLayout, leg_dof_frames_into, loop_rows_into
+from tsloco.dynamics.mujoco_compiled import LOOP_ROWS, LegLayout, leg_dof_frames_into, loop_rows_into
 
 MAX_ITER = 30  # as tsloco.dynamics.closure.close_loops
 
@@ -43,9 +43,9 @@ class ClosureWork(NamedTuple):
     p1: np.ndarray
     p2: np.ndarray
     full: np.ndarray  # (n,) 0..n-1
-    c: np.ndarray  # (6,) one leg's loop residual
-    Jc: np.ndarray  # (6, n) its Jacobian over the leg's dofs
-    rhs: np.ndarray  # (6, 1 + nd): the right-hand side, then Jc's dependent columns
+    c: np.ndarray  # (LOOP_ROWS,) one leg's loop residual
+    Jc: np.ndarray  # (LOOP_ROWS, n) its Jacobian over the leg's dofs
+    rhs: np.ndarray  # (LOOP_ROWS, 1 + nd): the right-hand side, then Jc's dependent columns
     sol: np.ndarray  # (nd, 1)
     dv: np.ndarray  # (nv,) the Newton step in velocity space
     dep: DepWork
@@ -56,7 +56,7 @@ def closure_work(lay, nv):
     """A :class:`ClosureWork` for the layout ``lay`` (:class:`LegLayout`) and nv dofs."""
     n, nd = lay.leg_dofs.shape[1], lay.dep_l.shape[0]
     return ClosureWork(np.empty((n, 3)), np.empty((n, 3)), np.empty(3), np.empty(3), np.arange(n),
-                       np.empty(6), np.empty((6, n)), np.empty((6, 1 + nd)), np.empty((nd, 1)), np.zeros(nv),
+                       np.empty(LOOP_ROWS), np.empty((LOOP_ROWS, n)), np.empty((LOOP_ROWS, 1 + nd)), np.empty((nd, 1)), np.zeros(nv),
                        dep_work(nd, 1))
 
 
@@ -74,7 +74,7 @@ def _leg_loops(xpos, xmat, xanchor, xaxis, lay, k, w):
 @njit(cache=True)
 def _solve_dependent(lay, w):
     """``w.sol`` = −(AᵀA)⁻¹ Aᵀ ``w.rhs[:, 0]`` with A = Jc's dependent columns (least squares)."""
-    for r in range(6):
+    for r in range(LOOP_ROWS):
         for i in range(lay.dep_l.shape[0]):
             w.rhs[r, 1 + i] = w.Jc[r, lay.dep_l[i]]
     dependent_map_into(w.rhs, 1, w.sol, w.dep)
@@ -93,7 +93,7 @@ def close_loops_into(m_ptr, d_ptr, qpos, xpos, xmat, xanchor, xaxis, lay, tol, m
         w.dv[:] = 0.0
         for k in range(2):
             _leg_loops(xpos, xmat, xanchor, xaxis, lay, k, w)
-            for r in range(6):
+            for r in range(LOOP_ROWS):
                 worst = max(worst, abs(w.c[r]))
                 w.rhs[r, 0] = w.c[r]
             _solve_dependent(lay, w)  # −(AᵀA)⁻¹ Aᵀ c: the Gauss–Newton step
@@ -112,14 +112,14 @@ def dependent_velocity_into(qvel, xpos, xmat, xanchor, xaxis, lay, w):
     for k in range(2):
         _leg_loops(xpos, xmat, xanchor, xaxis, lay, k, w)
         dofs = lay.leg_dofs[k]
-        for r in range(6):
+        for r in range(LOOP_ROWS):
             w.rhs[r, 0] = 0.0
         for c in range(dofs.shape[0]):
             dependent = False
             for i in range(lay.dep_l.shape[0]):
                 dependent = dependent or lay.dep_l[i] == c
             if not dependent:
-                for r in range(6):
+                for r in range(LOOP_ROWS):
                     w.rhs[r, 0] += w.Jc[r, c] * qvel[dofs[c]]
         _solve_dependent(lay, w)
         for i in range(lay.dep_l.shape[0]):

@@ -31,6 +31,9 @@ FREE_LIN, FREE_ROT, BALL, HINGE = 0, 1, 2, 3
 # unrolls its loops: 3.9 → 3.4 µs per call, and 2.2 µs with its helpers inlined (README,
 # "Measured levers"); other sizes run the same code with sizes read at run time.
 CASSIE_LEG = (13, 3, 8)
+# Rows of one leg's loop-closure residual c = p1 − p2: its two ``connect`` loops
+# (LegLayout.loop_body) × 3 coordinates.
+LOOP_ROWS = 6
 
 
 class MjArrays(NamedTuple):
@@ -232,7 +235,7 @@ class LegWork(NamedTuple):
     p1: np.ndarray
     p2: np.ndarray
     full: np.ndarray  # (n,) 0..n-1
-    Jc: np.ndarray  # (6, na) loop-closure Jacobian on the active dofs
+    Jc: np.ndarray  # (LOOP_ROWS, na) loop-closure Jacobian on the active dofs
     Gam: np.ndarray  # (na, nt) Γ restricted to the task joints
     MG: np.ndarray  # (na, nt) M Γ
     M_leg: np.ndarray  # (nt, nt)
@@ -255,7 +258,7 @@ def leg_work(lay):
     active[nt:] = lay.dep_l
     return LegWork(np.empty((2, 3, 3)), np.empty((2, 3, 3)), np.empty((2, 3)), np.empty((2, 3)),
                    np.empty((2, 3)), np.empty((3, 3)), active, np.empty(3), np.empty((n, 3)),
-                   np.empty((n, 3)), np.empty(3), np.empty(3), np.arange(n), np.empty((6, na)),
+                   np.empty((n, 3)), np.empty(3), np.empty(3), np.arange(n), np.empty((LOOP_ROWS, na)),
                    np.empty((na, nt)), np.empty((na, nt)), np.empty((nt, nt)), np.empty(nt), np.empty((3, n)),
                    np.empty((3, nt)), np.empty(3), np.empty(3), dep_work(nd, nt), op_space_work())
 
@@ -317,7 +320,7 @@ def _leg_task_dynamics_sized(data, lay, work, n, nt, na):
         Gam[:] = 0.0
         for i in range(nt):
             Gam[i, i] = 1.0
-        dependent_map_sized(Jc, 6, na - nt, nt, Gam[nt:], dep)
+        dependent_map_sized(Jc, LOOP_ROWS, na - nt, nt, Gam[nt:], dep)
         # M_leg = Γᵀ (M Γ) and G_leg = Γᵀ G over the active dofs (M Γ first: 3 columns)
         G_leg[:] = 0.0
         for i in range(na):
