@@ -1,0 +1,9 @@
+- action=task
+- ppo=fast_step
+- env.max_tilt_deg=30
+- env.init_joint_vel=zero
+- env.workers=1
+- seed=4
+- train.iterations=3000
+- train.save_interval=10
+- log.rerun_rollout_every=0
