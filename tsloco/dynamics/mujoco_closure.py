@@ -56,8 +56,8 @@ def closure_work(lay, nv):
     """A :class:`ClosureWork` for the layout ``lay`` (:class:`LegLayout`) and nv dofs."""
     n, nd = lay.leg_dofs.shape[1], lay.dep_l.shape[0]
     return ClosureWork(np.empty((n, 3)), np.empty((n, 3)), np.empty(3), np.empty(3), np.arange(n),
-                       np.empty(LOOP_ROWS), np.empty((LOOP_ROWS, n)), np.empty((LOOP_ROWS, 1 + nd)), np.empty((nd, 1)), np.zeros(nv),
-                       dep_work(nd, 1))
+                       np.empty(LOOP_ROWS), np.empty((LOOP_ROWS, n)), np.empty((LOOP_ROWS, 1 + nd)),
+                       np.empty((nd, 1)), np.zeros(nv), dep_work(nd, 1))
 
 
 @njit(cache=True)
