@@ -6,11 +6,12 @@ import numpy as np
 import pytest
 
 from tsloco import bench
+from tsloco.bench import all_cores, one_core
 
 
 @pytest.mark.parametrize("action", ["task", "joint"])
 def test_training_like_trajectories_replay_bare_to_the_same_states(action):
-    r = bench._training_states(action, threads=2, reps=1)
+    r = all_cores.training_states(action, threads=2, reps=1)
     assert r["replay_drift"] < 1e-9
     assert r["loop"] > 0 and r["bare"] > 0 and r["ratio"] > 0
 
@@ -18,8 +19,8 @@ def test_training_like_trajectories_replay_bare_to_the_same_states(action):
 def test_controlled_and_bare_pairs_share_the_trajectory():
     from tsloco.sim.batch import BatchLoop
 
-    loop = BatchLoop(1, "task", threads=1, frame=bench.FRAME)
-    r = bench._controlled_vs_bare(loop, reps=2)  # raises if the replay diverges
+    loop = BatchLoop(1, "task", threads=1, frame=one_core.FRAME)
+    r = one_core.controlled_vs_bare(loop, reps=2)  # raises if the replay diverges
     assert np.isfinite(r["ratio"]) and r["ratio"] > 0
 
 
@@ -43,8 +44,8 @@ def test_iteration_breakdown_times_every_part_and_puts_the_objects_back(tmp_path
     env = make_env(cfg)
     runner = TslocoRunner(env, ppo_config(cfg, env.num_envs), str(tmp_path), save_every_min=0)
     rewards = cassie_env.reward_terms
-    b = bench._profile_iteration(runner)
-    parts = [label for label, _, _ in bench.PARTS]
+    b = all_cores.profile_iteration(runner)
+    parts = [label for label, _, _ in all_cores.PARTS]
     assert set(b) == {"total", *parts}
     assert all(b[p] > 0 for p in parts if p != "resets (initial states)")  # 20 steps: maybe no episode ends
     assert b["env stepping (2 kHz loop)"] + b["PPO update"] + b["policy inference"] < b["total"]
@@ -66,7 +67,7 @@ def test_the_tables_print_every_figure_of_a_result(capsys):
                     f"{action}_training_states_ratio_all_cores": 0.9, f"train_samples_per_s_{action}": 80.0,
                     f"train_ratio_{action}": 0.8, f"train_collect_s_{action}": 3.0, f"train_learn_s_{action}": 0.2,
                     f"train_samples_per_s_{action}_workers1": 50.0,
-                    f"train_breakdown_s_{action}": {"total": 4.0, **{label: 0.4 for label, _, _ in bench.PARTS}}})
+                    f"train_breakdown_s_{action}": {"total": 4.0, **{label: 0.4 for label, _, _ in all_cores.PARTS}}})
     res["all_cores"] = {"threads": 2, "num_envs": 32}
     bench.print_tables(res, train_workers=[1])
     out = capsys.readouterr().out

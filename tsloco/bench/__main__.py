@@ -1,0 +1,5 @@
+"""``python -m tsloco.bench``."""
+
+from tsloco.bench import main
+
+main()
