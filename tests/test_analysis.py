@@ -14,7 +14,8 @@ import pytest
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
-from analysis import grf, learning_curves, noise_coverage, reproduce, speed_tracking, walking_bar  # noqa: E402
+from analysis import (grf, learning_curves, noise_coverage, reproduce, samples_to_walk, speed_tracking,  # noqa: E402
+                      walking_bar)
 from analysis.common import find_runs  # noqa: E402
 
 TINY = ["env.num_envs=2", "env.workers=1", "ppo.samples_per_iteration=40", "ppo.minibatch_size=20",
@@ -110,6 +111,36 @@ def test_learning_curves_on_synthetic_runs(tmp_path):
     assert task["hours"].iloc[-1] == pytest.approx(0.3)
     assert res["spaces"]["task"]["runs_walking"] == 2 and res["spaces"]["joint"]["runs_walking"] == 1
     assert os.path.getsize(tmp_path / "out" / "learning_curves.png") > 10000
+
+
+def test_samples_to_walk_from_walking_bar_tables(tmp_path, capsys):
+    sweep = _synthetic_sweep(str(tmp_path / "sweep"))
+    walks = {"0_task_s0": [0, 0, 1, 0, 1, 1], "1_task_s1": [0, 0, 0, 0, 1, 0], "2_joint_s0": [0, 1, 1, 1, 1, 1],
+             "3_joint_s1": [0, 0, 0, 0, 0, 0]}
+    for name, w in walks.items():
+        it = np.array([10, 20, 30, 35, 40, 50])
+        pd.DataFrame({"checkpoint": [f"model_{i}.pt" for i in it], "iteration": it, "samples": it * 5000,
+                      "walks": np.array(w, bool), "falls": 0}).to_csv(os.path.join(sweep, name, "walking_bar.csv"),
+                                                                       index=False)
+    res = samples_to_walk.main([sweep, "--out", str(tmp_path / "out")])
+    runs = pd.read_csv(tmp_path / "out" / "runs.csv").set_index("run")
+    assert runs.loc["0_task_s0", "first_iteration"] == 30 and runs.loc["0_task_s0", "bracket_iteration"] == 20
+    assert runs.loc["0_task_s0", "holds_from_iteration"] == 40 and runs.loc["0_task_s0", "holds_checkpoints"] == 2
+    assert runs.loc["1_task_s1", "first_samples"] == 200000 and pd.isna(runs.loc["1_task_s1", "holds_from_iteration"])
+    assert runs.loc["2_joint_s0", "holds_from_iteration"] == 20 and runs.loc["2_joint_s0", "walking"] == 5
+    assert pd.isna(runs.loc["3_joint_s1", "first_samples"]) and runs.loc["3_joint_s1", "last_iteration"] == 50
+    spaces = pd.read_csv(tmp_path / "out" / "spaces.csv").set_index("space")
+    assert spaces.loc["task", "mean_samples"] == pytest.approx(175000)
+    assert spaces.loc["task", "std_samples"] == pytest.approx(np.std([150000, 200000], ddof=1))
+    assert spaces.loc["joint", "runs_walking"] == 1 and spaces.loc["joint", "never_walk"] == "3_joint_s1"
+    # exact Mann-Whitney U, 2 task against 1 joint: both task values above the joint one: U = 2 of 2,
+    # and the two-sided p is 2 x P(U = 2) = 2 x 1/3
+    assert res["rank_test"]["U_task"] == 2 and res["rank_test"]["p_two_sided"] == pytest.approx(2 / 3)
+    assert "walks first at it 30" in capsys.readouterr().out
+    os.remove(os.path.join(sweep, "1_task_s1", "walking_bar.csv"))
+    with pytest.raises(SystemExit):
+        samples_to_walk.main([sweep, "--out", str(tmp_path / "out")])
+    assert "no walking-bar table" in capsys.readouterr().err
 
 
 def test_learning_curves_bad_inputs(tmp_path, capsys):
