@@ -1,6 +1,6 @@
 # @package reward
 # The paper's reward table: R = sum_term weight * r_term, r_term = exp(-mean_ticks f) in (0, 1].
-# Open choices made here (see tsloco/env/features.py):
+# Open choices made here (see tsloco/sim/tick_sums.py and tsloco/env/rewards.py):
 #  - foot height: the sole site's world z (floor at 0); foot velocity: its world linear velocity;
 #  - base terms in the world frame (walking along world x); base-xvel/zvel/zpos against the
 #    reference library's pelvis velocity/height at the current phase;
