@@ -29,6 +29,11 @@ SPACES = ("task", "joint")
 SPACE_COLORS = {"task": "tab:blue", "joint": "tab:red"}
 
 
+def space_order(space: str):
+    """Sort key of action spaces: the paper's (task, joint) first, any other after, by name."""
+    return (SPACES.index(space) if space in SPACES else len(SPACES), space)
+
+
 class AnalysisError(ValueError):
     """Bad input to an analysis script; the message says what and where."""
 

@@ -28,8 +28,8 @@ import pandas as pd
 
 if __package__ in (None, ""):
     sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-from analysis.common import (SPACE_COLORS, SPACES, AnalysisError, cli, find_runs, load_metrics,  # noqa: E402
-                             out_dir, run_info, save_figure, write_json)
+from analysis.common import (SPACE_COLORS, AnalysisError, cli, find_runs, load_metrics,  # noqa: E402
+                             out_dir, run_info, save_figure, space_order, write_json)
 
 CRITERIA_COLUMNS = ("fall_rate", "mean_episode_length", "mean_speed_error")
 CURVE_COLUMNS = ("mean_reward", "fall_rate", "mean_episode_length", "mean_speed_error")
@@ -47,10 +47,6 @@ class Criteria:
         return (f"fall rate ≤ {self.fall_rate:.0%}, mean episode length ≥ "
                 f"{self.length_fraction:.0%} of the horizon{h}, mean speed error ≤ {self.speed_error:g} m/s, "
                 f"held for {self.hold} consecutive iterations")
-
-
-def _order(space: str):
-    return (SPACES.index(space) if space in SPACES else len(SPACES), space)
 
 
 def stable_mask(df: pd.DataFrame, horizon: int, crit: Criteria) -> np.ndarray:
@@ -84,7 +80,7 @@ def load_runs(paths: list[str]) -> list[dict]:
 def aggregate(runs: list[dict]) -> pd.DataFrame:
     """Per space and iteration: mean and std over runs (iterations all runs of the space have)."""
     rows = []
-    for space in sorted({r["space"] for r in runs}, key=_order):
+    for space in sorted({r["space"] for r in runs}, key=space_order):
         group = [r for r in runs if r["space"] == space]
         horizons = {r["horizon"] for r in group}
         if len(horizons) > 1:
@@ -137,7 +133,7 @@ def plot(agg: pd.DataFrame, walk: pd.DataFrame, crit: Criteria, path: str) -> st
     fig, axes = plt.subplots(1, 2, figsize=(13, 4.8))
     for ax, (xcol, xlabel) in zip(axes, (("samples", "environment samples (policy steps)"),
                                          ("hours", "wall-clock time (hours, this machine)"))):
-        for space, g in sorted(agg.groupby("space"), key=lambda kv: _order(kv[0])):
+        for space, g in sorted(agg.groupby("space"), key=lambda kv: space_order(kv[0])):
             color = SPACE_COLORS.get(space, None)
             m, s = g["mean_reward_mean"], g["mean_reward_std"]
             ax.plot(g[xcol], m, color=color, label=f"{space} space (n = {int(g['n_runs'].iloc[0])} seeds)")
@@ -187,7 +183,7 @@ def run(a) -> dict:
     walk.to_csv(os.path.join(out, "time_to_walk.csv"), index=False)
     fig = plot(agg, walk, crit, os.path.join(out, "learning_curves.png"))
     spaces = {}
-    for space, g in sorted(agg.groupby("space"), key=lambda kv: _order(kv[0])):
+    for space, g in sorted(agg.groupby("space"), key=lambda kv: space_order(kv[0])):
         w = walk[(walk.space == space) & (walk.which == "seed mean")].iloc[0]
         per_run = walk[(walk.space == space) & (walk.which != "seed mean")]
         spaces[space] = {"runs": int(g["n_runs"].iloc[0]), "iterations": int(g["iteration"].iloc[-1]),

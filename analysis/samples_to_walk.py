@@ -36,8 +36,9 @@ import pandas as pd
 
 if __package__ in (None, ""):
     sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-from analysis.common import (SPACE_COLORS, SPACES, AnalysisError, cli, find_runs, out_dir, run_info,  # noqa: E402
-                             save_figure, write_json)
+from analysis.common import (SPACE_COLORS, AnalysisError, cli, find_runs, out_dir, run_info,  # noqa: E402
+                             save_figure, space_order, write_json)
+from analysis.walking_bar import first_walking  # noqa: E402
 
 TABLE = "walking_bar.csv"
 COLUMNS = ("iteration", "samples", "walks")
@@ -69,18 +70,18 @@ def read_table(run: str, tables: str | None) -> pd.DataFrame:
 
 def run_row(table: pd.DataFrame) -> dict:
     """First walking checkpoint (with the evaluated one before it) and the final streak."""
+    first = first_walking(table)  # the first walking checkpoint, as walking_bar.py reports it
     w = table["walks"].astype(bool).to_numpy()
     it, samples = table["iteration"].to_numpy(int), table["samples"].to_numpy(int)
-    row = {"evaluated": len(w), "walking": int(w.sum()), "last_iteration": int(it[-1]),
-           "last_samples": int(samples[-1]), "first_iteration": None, "first_samples": None,
-           "bracket_iteration": None, "bracket_samples": None, "holds_from_iteration": None,
-           "holds_from_samples": None, "holds_checkpoints": 0}
-    if not w.any():
+    row = {"evaluated": first["evaluated"], "walking": first["walking"], "last_iteration": int(it[-1]),
+           "last_samples": int(samples[-1]), "first_iteration": first["first_iteration"],
+           "first_samples": first["first_samples"], "bracket_iteration": None, "bracket_samples": None,
+           "holds_from_iteration": None, "holds_from_samples": None, "holds_checkpoints": 0}
+    if first["first_iteration"] is None:
         return row
-    i = int(np.argmax(w))
-    row.update(first_iteration=int(it[i]), first_samples=int(samples[i]))
-    if i > 0:
-        row.update(bracket_iteration=int(it[i - 1]), bracket_samples=int(samples[i - 1]))
+    before = it < first["first_iteration"]
+    if before.any():
+        row.update(bracket_iteration=int(it[before][-1]), bracket_samples=int(samples[before][-1]))
     if w[-1]:
         k = len(w) - 1
         while k > 0 and w[k - 1]:
@@ -92,7 +93,7 @@ def run_row(table: pd.DataFrame) -> dict:
 
 def space_rows(runs: pd.DataFrame) -> pd.DataFrame:
     rows = []
-    for space in sorted(runs["space"].unique(), key=lambda s: (SPACES.index(s) if s in SPACES else 9, s)):
+    for space in sorted(runs["space"].unique(), key=space_order):
         g = runs[runs["space"] == space]
         x = g["first_samples"].dropna().to_numpy(float)
         rows.append({"space": space, "runs": len(g), "runs_walking": len(x),
