@@ -58,6 +58,24 @@ def _sweep_values(value: str) -> list[str]:
     return value.split(",") if "," in value and not value.startswith("[") else [value]
 
 
+# Hydra's command-line flags that take a value (``--cfg job``, ``-cn train``, ...)
+_FLAGS_WITH_VALUE = {"--cfg", "-c", "--package", "-p", "--config-path", "-cp", "--config-name", "-cn",
+                     "--config-dir", "-cd", "--experimental-rerun"}
+
+
+def _overrides_only(argv: list[str]) -> list[str]:
+    """The ``key=value`` overrides of ``argv``: flags and the values of flags dropped."""
+    out, skip = [], False
+    for a in argv:
+        if skip:
+            skip = False
+        elif a.startswith("-"):
+            skip = a in _FLAGS_WITH_VALUE
+        else:
+            out.append(a)
+    return out
+
+
 def validate_overrides(argv: list[str]) -> None:
     """Compose every swept value's configuration and validate it (no directories made)."""
     from hydra.errors import HydraException
@@ -65,7 +83,7 @@ def validate_overrides(argv: list[str]) -> None:
 
     from tsloco.config import ConfigError, compose, compose_error, validate
 
-    overrides = [a for a in argv if not a.startswith("-") and not a.startswith("hydra")]
+    overrides = [a for a in _overrides_only(argv) if not a.startswith("hydra")]
     sweeps = {i: _sweep_values(a.split("=", 1)[1]) for i, a in enumerate(overrides) if "=" in a}
     base = [a.split("=", 1)[0] + "=" + sweeps[i][0] if i in sweeps else a for i, a in enumerate(overrides)]
     variants = [base] + [base[:i] + [overrides[i].split("=", 1)[0] + "=" + v] + base[i + 1:]
