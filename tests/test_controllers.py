@@ -16,7 +16,7 @@ from tsloco.control.laws import ControlGains, controller_torque
 from tsloco.dynamics.mujoco_compiled import LegLayout, MjArrays, leg_task_dynamics_from_data
 from tsloco.sim.batch import BatchLoop
 from tsloco.references.table import F_REF, N_CHANNELS, PHI, Q_MOTOR, X_REF, XD_REF, RefTable
-from tsloco.robot.state import RobotIndex, heading_rotation, read_state
+from tsloco.robot.state import FOOT, HIP_YAW, RobotIndex, heading_rotation, read_state
 from tsloco.sim.single import CassieSim
 
 
@@ -122,12 +122,13 @@ def test_commanded_stance_force_appears_at_the_contacts(F_cmd):
         assert np.linalg.norm(delta[k] - F_cmd) <= 0.10 * np.linalg.norm(F_cmd)
 
 
-@pytest.mark.parametrize("frame, w", [("heading", 0.0), ("pelvis", 0.0), ("pelvis", 1.0)])
-def test_backends_and_compiled_loop_give_the_same_torques(robot, rng, frame, w):
+@pytest.mark.parametrize("frame, w, orient", [("heading", 0.0, "neutral"), ("pelvis", 0.0, "neutral"),
+                                               ("pelvis", 1.0, "neutral"), ("pelvis", 0.0, "reference")])
+def test_backends_and_compiled_loop_give_the_same_torques(robot, rng, frame, w, orient):
     idx = RobotIndex.from_model(robot)
     layout = LegLayout.from_model(robot, frame)
     pin_dyn = PinocchioDynamics(robot)
-    g = Gains(xd_ref_swing=[w])
+    g = Gains(xd_ref_swing=[w], orient_target=orient)
     ctl = TaskSpaceController(g)
     for _ in range(10):
         q, v = random_state(robot, rng, rod_spin=False)
@@ -138,13 +139,14 @@ def test_backends_and_compiled_loop_give_the_same_torques(robot, rng, frame, w):
         x_tgt = est.foot_pos + rng.normal(scale=0.05, size=(2, 3))
         F = rng.normal(scale=100.0, size=(2, 3))
         phi = rng.uniform(0, 1, 2)
-        theta = g.theta_ref() + rng.normal(scale=0.1, size=4)
+        q_motor = est.motor_pos + rng.normal(scale=0.2, size=10)  # the reference's IK angles
+        theta = g.theta_ref(q_motor) + rng.normal(scale=0.1, size=4)
         xd_ref = rng.normal(scale=1.0, size=(2, 3))
         t_mj = ctl.torque(MujocoDynamics(robot, d).compute(frame=frame), est, x_tgt, F, phi, theta, xd_ref)
         t_pin = ctl.torque(pin_dyn.compute(est, frame=frame), est, x_tgt, F, phi, theta, xd_ref)
         ref = np.zeros(N_CHANNELS)
-        ref[F_REF], ref[PHI], ref[XD_REF] = F.ravel(), phi, xd_ref.ravel()
-        residual = np.r_[(x_tgt - 0.0).ravel(), theta - g.theta_ref()]
+        ref[F_REF], ref[PHI], ref[XD_REF], ref[Q_MOTOR] = F.ravel(), phi, xd_ref.ravel(), q_motor
+        residual = np.r_[(x_tgt - 0.0).ravel(), theta - g.theta_ref(q_motor)]
         t_kernel, _, _ = controller_torque(True, est.motor_pos, est.motor_vel, ref, residual,
                                            MjArrays.of(d), layout, ControlGains.from_gains(g))
         scale = np.abs(t_mj).max()
@@ -237,6 +239,11 @@ def test_gains_are_validated():
         Gains(kd_stance=[1, -2, 3])
     with pytest.raises(GainError, match="unknown gains"):
         Gains.from_config({"kp_swingg": [1, 2, 3]})
+    with pytest.raises(GainError, match="orient_target must be one of neutral, reference, got 'ik'"):
+        Gains.from_config({"orient_target": "ik"})
+    assert Gains.from_config({"orient_target": "reference"}).orient_target == "reference"
+    with pytest.raises(ValueError, match="needs the reference's q_motor"):
+        Gains(orient_target="reference").theta_ref()
     assert Gains.from_config({"kp_swing": [1, 2, 3]}).kp_swing.tolist() == [1, 2, 3]
 
 
@@ -274,3 +281,41 @@ def test_swing_damping_toward_the_reference_velocity_tracks_a_moving_target():
         theory = A * abs(-omega ** 2 + 1j * omega * kd * (1 - w)) / abs(kp - omega ** 2 + 1j * omega * kd) / np.sqrt(2)
         print(f"w = {w}: forward tracking error rms {rms * 1e3:.1f} mm, linear theory {theory * 1e3:.1f} mm")
         assert rms == pytest.approx(theory, rel=0.1)
+
+
+def test_orientation_targets_from_the_reference_follow_its_ik_angles():
+    """``gains.orient_target``: hung robot, zero residuals, the library's gait at 1 m/s for
+    two cycles. The foot motors' PD τ = K_P (θ_ref − θ) − K_D θ̇ on a light foot is a
+    first-order lag of time constant K_D / K_P (0.1 s): with ``reference`` each foot motor
+    follows that lag of the library's IK foot angle (q_motor, which sweeps ~0.66 rad per
+    stride; an independent integration of dθ/dt = (θ_ref − θ) K_P / K_D); with the
+    paper's ``neutral`` it stays at the constant angle whatever the reference does."""
+    from tsloco.references import load_library
+
+    table = RefTable.from_library(load_library())
+    g = Gains()
+    lag = g.kd_orient[1] / g.kp_orient[1]
+    motors = [HIP_YAW, FOOT, 5 + HIP_YAW, 5 + FOOT]
+    for orient in ("neutral", "reference"):
+        loop = BatchLoop(1, "task", "hung", gains=Gains(orient_target=orient), reference=table, threads=1,
+                         frame="pelvis")
+        loop.restart([0], [1.0], [0.0])
+        log = loop.run(np.zeros((1, 10)), n_ticks=2 * int(table.period(1.0) / loop.dt), log=True)
+        q = log["qpos"][0][:, loop.idx.motor_qpos][:, motors]
+        q_ref = log["ref"][0][:, Q_MOTOR][:, motors]
+        late = slice(len(q) // 2, None)  # the second cycle
+        if orient == "neutral":
+            err = np.abs(q - np.tile(g.orient_neutral, 2))[late].max(0)
+            print(f"neutral: max |θ − θ_neutral| {np.round(err, 3)} rad")
+            assert err.max() < 0.05
+            continue
+        lagged = np.empty_like(q_ref)
+        lagged[0] = q[0]
+        for t in range(1, len(q)):
+            lagged[t] = lagged[t - 1] + loop.dt / lag * (q_ref[t - 1] - lagged[t - 1])
+        err = np.abs(q - lagged)[late].max(0)
+        sweep = np.ptp(q_ref[late], axis=0)
+        print(f"reference: IK angle sweep {np.round(sweep, 3)} rad, max |θ − lag(θ_ref)| {np.round(err, 3)} rad, "
+              f"max |θ − θ_ref| {np.round(np.abs(q - q_ref)[late].max(0), 3)} rad")
+        assert sweep[[1, 3]].min() > 0.3  # the IK foot angle really moves through the stride
+        assert err.max() < 0.08

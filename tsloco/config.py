@@ -70,9 +70,14 @@ def _plain(node):
     return OmegaConf.to_container(node, resolve=True) if isinstance(node, DictConfig) else node
 
 
+# What a key missing from a saved run's config meant when that run was trained, where it is
+# not today's default (every other missing key means the value conf/ gives it now).
+LEGACY_DEFAULTS = {"env.init_joint_vel": "zero"}  # runs saved before the option: joints at rest
+
+
 def env_config(cfg) -> EnvConfig:
     e = dict(_plain(cfg.env))
-    e.setdefault("init_joint_vel", "zero")  # runs saved before the option were trained with joints at rest
+    e.setdefault("init_joint_vel", LEGACY_DEFAULTS["env.init_joint_vel"])
     e["action_scale"] = _plain(cfg.action.scale)
     e["task_frame"] = cfg.action.get("frame", "heading")
     return EnvConfig(**e)

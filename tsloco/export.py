@@ -98,8 +98,10 @@ def sidecar(run: Run, files: dict) -> dict:
                    "order": list(action_names(action)), "units": units,
                    "scale": [float(v) for v in np.asarray(env_cfg.action_scale)],
                    "residual": "residual = scale * action" + (
-                       "; feet: x_target = x_ref(phase, v_cmd) + residual[0:6] (heading frame, relative to the "
-                       "pelvis); hip yaw / foot pitch: theta_target = orient_neutral + residual[6:10]"
+                       f"; feet: x_target = x_ref(phase, v_cmd) + residual[0:6] ({env_cfg.task_frame} frame, "
+                       "relative to the pelvis); hip yaw / foot pitch: theta_target = "
+                       + ("q_ref(phase, v_cmd)[hip yaw, foot]" if cfg.gains.get("orient_target", "neutral")
+                          == "reference" else "orient_neutral") + " + residual[6:10]"
                        if action == "task" else "; q_target = q_ref(phase, v_cmd) + residual (motor order)"),
                    "deterministic": "tanh of the actor's mean; training noise log_std below is not applied",
                    "log_std": float(cfg.action.log_std)},

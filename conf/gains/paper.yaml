@@ -9,5 +9,6 @@ kd_stance: [10.0, 3.0, 10.0]       # N s/m
 kp_orient: [100.0, 50.0]           # N m/rad     {hip yaw, foot pitch}
 kd_orient: [10.0, 5.0]             # N m s/rad
 orient_neutral: [0.0, -1.5968]     # rad: hip yaw 0, foot motor at the authors' standing pose
+orient_target: neutral             # theta_ref of that PD: neutral (paper: the constant angles above) or reference (the library's IK angles, q_motor)
 kp_joint: [100.0, 100.0, 88.0, 96.0, 50.0]   # joint-space baseline per leg: roll, yaw, pitch, knee, foot
 kd_joint: [10.0, 10.0, 8.0, 9.6, 5.0]

@@ -14,7 +14,9 @@ Per leg, in the task-space frame (``action.frame``: pelvis or heading; conventio
 * stance: f_st = K_P^st (x_tgt − x) − K_D^st ẋ − F_ref   (F_ref a GRF; τ = Jᵀ f makes
   the foot push the ground with f, so the ground pushes back with −f = F_ref)
 * τ_ID = Jᵀ (φ f_st + (1 − φ) f_sw)  (linear in f, so equal to φ τ_st + (1 − φ) τ_sw)
-* τ_orient = K_P^j (θ_tgt − θ) − K_D^j θ̇ on hip yaw and foot pitch.
+* τ_orient = K_P^j (θ_tgt − θ) − K_D^j θ̇ on hip yaw and foot pitch, θ_tgt = θ_ref + θ^δ
+  with θ_ref the paper's constant neutral angles or (``gains.orient_target: reference``)
+  the reference's IK angles of those motors at the current phase.
 """
 
 from __future__ import annotations
@@ -32,7 +34,9 @@ from tsloco.robot.state import FOOT, HIP_YAW, TASK_MOTORS
 class ControlGains(NamedTuple):
     """The gains as compiled code takes them (one argument): per-axis task-space gains
     (3,), orientation PD on {hip yaw, foot} (2,), joint PD over the 10 motors (10,) and
-    the neutral orientation targets θ_neutral (4,: L yaw, L foot, R yaw, R foot)."""
+    the neutral orientation targets θ_neutral (4,: L yaw, L foot, R yaw, R foot), the
+    weight w of ẋ_ref in the swing damping (1,) and ``orient_ref`` (1,): 1 takes θ_ref
+    from the reference's q_motor instead of θ_neutral (``gains.orient_target``)."""
 
     kp_swing: np.ndarray
     kd_swing: np.ndarray
@@ -44,13 +48,15 @@ class ControlGains(NamedTuple):
     kd_joint: np.ndarray
     theta_neutral: np.ndarray
     xd_ref_swing: np.ndarray  # (1,) weight w of ẋ_ref in the swing damping
+    orient_ref: np.ndarray  # (1,) 1.0: θ_ref = the reference's q_motor (hip yaw, foot); 0.0: θ_neutral
 
     @classmethod
     def from_gains(cls, g) -> "ControlGains":
         """From a :class:`tsloco.control.gains.Gains`."""
         f = lambda a: np.ascontiguousarray(a, float)  # noqa: E731
         return cls(f(g.kp_swing), f(g.kd_swing), f(g.kp_stance), f(g.kd_stance), f(g.kp_orient),
-                   f(g.kd_orient), f(g.kp_joint10), f(g.kd_joint10), f(g.theta_ref()), f(g.xd_ref_swing))
+                   f(g.kd_orient), f(g.kp_joint10), f(g.kd_joint10), f(np.tile(g.orient_neutral, 2)),
+                   f(g.xd_ref_swing), f([1.0 if g.orient_target == "reference" else 0.0]))
 
 
 @njit(cache=True, inline="always")
@@ -156,7 +162,8 @@ def controller_torque_into(task, q, qd, ref, residual, data, lay, gains, work):
     (:mod:`tsloco.references.table` channels); ``residual``: the policy's (10,) in the
     action order of conventions.md; ``data``/``lay``: :class:`~tsloco.dynamics.mujoco_compiled.MjArrays`
     and :class:`~tsloco.dynamics.mujoco_compiled.LegLayout`; ``gains``: :class:`ControlGains`.
-    Task space: x_target = x_ref + residual[0:6], θ_target = θ_neutral + residual[6:10],
+    Task space: x_target = x_ref + residual[0:6], θ_target = θ_ref + residual[6:10] (θ_ref:
+    θ_neutral, or the reference's hip-yaw and foot angles when ``gains.orient_ref`` is 1),
     τ = τ_ID + τ_orient. Joint space: τ = K_P (q_ref + residual − q) − K_D q̇.
     """
     tau = work.tau
@@ -170,8 +177,14 @@ def controller_torque_into(task, q, qd, ref, residual, data, lay, gains, work):
                 work.x_tgt[k, r] = x_ref[3 * k + r] + residual[3 * k + r]
                 work.F_ref[k, r] = F_ref[3 * k + r]
                 work.xd_ref[k, r] = xd_ref[3 * k + r]
-        for i in range(4):
-            work.theta_tgt[i] = gains.theta_neutral[i] + residual[6 + i]
+        if gains.orient_ref[0] != 0.0:  # the reference's IK angles of hip yaw and foot
+            q_ref = ref[Q_MOTOR]
+            for k in range(2):
+                work.theta_tgt[2 * k] = q_ref[5 * k + HIP_YAW] + residual[6 + 2 * k]
+                work.theta_tgt[2 * k + 1] = q_ref[5 * k + FOOT] + residual[7 + 2 * k]
+        else:
+            for i in range(4):
+                work.theta_tgt[i] = gains.theta_neutral[i] + residual[6 + i]
         task_space_torque_into(tau, leg.J, leg.Lam, leg.grav, leg.x, leg.xd, work.x_tgt, work.F_ref,
                                work.phi, gains.kp_swing, gains.kd_swing, gains.kp_stance, gains.kd_stance,
                                work.xd_ref, gains.xd_ref_swing[0], work.a, work.f)
