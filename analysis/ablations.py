@@ -29,11 +29,17 @@ Mann–Whitney U test of first-walk samples against the baseline (scipy). A run 
 walked yet enters the test only when its last evaluated checkpoint is beyond every
 baseline value (its rank is then known); otherwise the test is marked provisional.
 
+The cheap screen (``--screen N``): N episodes of the arm's recipe with zero residuals from
+the training initial states (``analysis/episode_ends.py --policy zero --override
++experiment=<arm>``): the mean episode length says what the controller and the recipe
+give a policy to start from. Kept in ``<out>/screens/<arm>_<space>/`` and reused.
+The exploration screen of the noise arms is ``analysis/noise_coverage.py --variants``.
+
 Outputs in ``--out`` (default ``outputs/figures/ablations``): ``runs.csv``, ``arms.csv``,
 ``ablations.md`` (the table of docs/results.md), ``ablations.json`` and ``ablations.png``
 (samples to walk per arm, one point per seed, the baseline's mean ± std band behind).
 
-    python analysis/ablations.py runs/ablate_* runs/paper_*
+    python analysis/ablations.py runs/ablate_* runs/paper_* --screen 40
 """
 
 from __future__ import annotations
@@ -69,10 +75,12 @@ def parse_args(argv=None):
     p.add_argument("--grid", type=int, default=20, help="use walking-bar checkpoints at multiples of this")
     p.add_argument("--hold", type=int, default=5, help="walking checkpoints in a row that make a hold")
     p.add_argument("--cap", type=float, default=8e6, help="samples at which an arm's run stops regardless")
+    p.add_argument("--screen", type=int, default=0, metavar="N",
+                   help="also the zero-residual screen of every arm, N episodes (0 = only cached screens)")
     p.add_argument("--out", default=None)
     a = p.parse_args(argv)
-    if a.grid < 1 or a.hold < 1 or a.cap <= 0:
-        p.error("need --grid >= 1, --hold >= 1 and --cap > 0")
+    if a.grid < 1 or a.hold < 1 or a.cap <= 0 or a.screen < 0:
+        p.error("need --grid >= 1, --hold >= 1, --cap > 0 and --screen >= 0")
     if a.baseline is None:
         a.baseline = sorted(r for pattern in DEFAULT_BASELINE for r in glob.glob(pattern))
         if not a.baseline:
@@ -228,6 +236,25 @@ def arm_rows(runs: pd.DataFrame, changes: dict) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def screen(arm: str, space: str, out: str, episodes: int) -> dict | None:
+    """The arm's zero-residual episodes (``analysis/episode_ends.py``), cached in ``out``;
+    None when not cached and ``episodes`` is 0, or the arm has no conf/experiment file."""
+    import json
+
+    from analysis import episode_ends
+    from tsloco.defaults import CONF_DIR
+
+    folder = os.path.join(out, "screens", f"{arm}_{space}")
+    path = os.path.join(folder, "summary.json")
+    if not os.path.isfile(path):
+        if not episodes or not os.path.isfile(os.path.join(CONF_DIR, "experiment", f"{arm}.yaml")):
+            return None
+        episode_ends.run(episode_ends.parse_args(["--policy", "zero", "--action", space, "--override",
+                                                  f"+experiment={arm}", "--episodes", str(episodes), "--out", folder]))
+    with open(path) as f:
+        return json.load(f)
+
+
 def _m(v, std=None) -> str:
     if v is None or np.isnan(v):
         return "—"
@@ -241,14 +268,15 @@ def _of(v, std, n, seeds) -> str:
 
 def markdown(arms: pd.DataFrame) -> str:
     lines = ["| arm | space | differs from `walk` | seeds walking | first walk per seed (M) | first walk mean ± std (M)"
-             " | × walk | Mann–Whitney p | hold mean ± std (M) | ★ mean ± std (M) | status |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
+             " | × walk | Mann–Whitney p | hold mean ± std (M) | ★ mean ± std (M) | status | zero-residual episode (steps) |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in arms.itertuples():
         p = "—" if np.isnan(r.p) else f"{r.p:.3f}" + (" (provisional)" if r.provisional else "")
         ratio = "—" if np.isnan(r.first_ratio) else f"{r.first_ratio:.2f}"
         lines.append(f"| {r.arm} | {r.space} | {r.differs or '—'} | {r.first_n} of {r.seeds} | {r.first_per_seed} | "
                      f"{_m(r.first_mean, r.first_std)} | {ratio} | {p} | {_of(r.hold_mean, r.hold_std, r.hold_n, r.seeds)} | "
-                     f"{_of(r.star_mean, r.star_std, r.star_n, r.seeds)} | {r.statuses} |")
+                     f"{_of(r.star_mean, r.star_std, r.star_n, r.seeds)} | {r.statuses} | "
+                     f"{'—' if np.isnan(r.zero_steps) else f'{r.zero_steps:.1f}'} |")
     return "\n".join(lines) + "\n"
 
 
@@ -311,6 +339,9 @@ def run(a) -> dict:
     runs["status"] = [status(r, lengths[r["space"]], a.cap) for r in runs.to_dict("records")]
     runs = runs.sort_values(["arm", "space", "seed"], key=lambda c: c.map(space_order) if c.name == "space" else c)
     arms = arm_rows(runs, changes)
+    screens = [screen(r.arm, r.space, out, a.screen) for r in arms.itertuples()]
+    arms["zero_steps"] = [s["all"]["mean_steps"] if s else np.nan for s in screens]
+    arms["zero_episodes"] = [s["episodes"] if s else 0 for s in screens]
     runs.to_csv(os.path.join(out, "runs.csv"), index=False)
     arms.to_csv(os.path.join(out, "arms.csv"), index=False)
     md = markdown(arms)

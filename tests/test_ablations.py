@@ -122,3 +122,13 @@ def test_ablation_runs_need_an_arm_name(tmp_path, capsys):
     with pytest.raises(SystemExit):
         ablations.main([x, "--baseline", b, "--out", str(tmp_path / "out")])
     assert "no experiment_name" in capsys.readouterr().err
+
+
+def test_zero_residual_screen_of_an_arm_runs_its_recipe_and_is_cached(tmp_path):
+    """The screen is the arm's own recipe with zero residuals: +experiment=walk ends episodes
+    at a 30° tilt, so its episodes end by tilt or height, before the horizon."""
+    s = ablations.screen("walk", "task", str(tmp_path), episodes=2)
+    assert s["episodes"] == 2 and s["action"] == "task" and 0 < s["all"]["mean_steps"] < 150
+    assert s["all"]["end_tilt"] + s["all"]["end_height"] == 2
+    assert ablations.screen("walk", "task", str(tmp_path), episodes=0) == s  # cached
+    assert ablations.screen("no_such_arm", "task", str(tmp_path), episodes=2) is None
