@@ -23,7 +23,7 @@ same grid:
   baseline seed's of the same space: the early-stop rule), or ``trained to <n> M`` (none
   of these yet: in progress, or stopped by hand).
 
-Per arm and space: seeds, how many walk, mean ± std (n − 1) of each measure over the runs
+Per arm and space (task residuals through IK, ``action=task_ik``, against task space): seeds, how many walk, mean ± std (n − 1) of each measure over the runs
 that reach it, the ratio of the first-walk mean to the baseline's, and the exact two-sided
 Mann–Whitney U test of first-walk samples against the baseline (scipy). A run that has not
 walked yet enters the test only when its last evaluated checkpoint is beyond every
@@ -64,6 +64,12 @@ DEFAULT_BASELINE = ("runs/task_fast_step_s[0-4]", "runs/joint_fast_step_s[0-4]")
 # keys that do not change what is learned: left out of an arm's difference from the baseline
 IGNORED = ("seed", "resume", "experiment_name", "train.", "log.", "env.workers", "hydra")
 WINDOW_3M = (2.9e6, 3.1e6)
+BASELINE_SPACE = {"task_ik": "task"}  # task residuals through IK (arm g) are compared with task space
+
+
+def base_space(space: str) -> str:
+    """The baseline space an arm's runs of ``space`` are compared with."""
+    return BASELINE_SPACE.get(space, space)
 
 
 def parse_args(argv=None):
@@ -221,7 +227,7 @@ def arm_rows(runs: pd.DataFrame, changes: dict) -> pd.DataFrame:
     rows = []
     for (arm, space), g in sorted(runs.groupby(["arm", "space"]),
                                   key=lambda kv: (kv[0][0] != BASELINE, kv[0][0], space_order(kv[0][1]))):
-        base = runs[(runs["arm"] == BASELINE) & (runs["space"] == space)]
+        base = runs[(runs["arm"] == BASELINE) & (runs["space"] == base_space(space))]
         row = {"arm": arm, "space": space, "differs": changes.get((arm, space), ""), "seeds": len(g),
                "statuses": "; ".join(f"s{r.seed}: {r.status}" for r in g.itertuples())}
         for what in ("first", "hold", "star"):
@@ -287,7 +293,7 @@ def _plot(runs: pd.DataFrame, arms: pd.DataFrame, path: str) -> str:
     for k, r in enumerate(arms.itertuples()):
         y = len(arms) - 1 - k
         color = SPACE_COLORS.get(r.space, "k")
-        base = arms[(arms["arm"] == BASELINE) & (arms["space"] == r.space)]
+        base = arms[(arms["arm"] == BASELINE) & (arms["space"] == base_space(r.space))]
         if len(base) and not np.isnan(base["first_mean"].iloc[0]):
             m, s = base["first_mean"].iloc[0] / 1e6, np.nan_to_num(base["first_std"].iloc[0]) / 1e6
             ax.fill_betweenx([y - 0.4, y + 0.4], m - s, m + s, color=color, alpha=0.12, lw=0)
@@ -326,9 +332,9 @@ def run(a) -> dict:
     base_cfg = {s: cfgs[r] for r, s in zip(baseline, runs["space"])}
     changes = {}
     for r, row in zip(baseline + arms_runs, rows):
-        if row["arm"] == BASELINE or row["space"] not in base_cfg:
+        if row["arm"] == BASELINE or base_space(row["space"]) not in base_cfg:
             continue
-        d = differs(cfgs[r], base_cfg[row["space"]])
+        d = differs(cfgs[r], base_cfg[base_space(row["space"])])
         text = ", ".join(f"`{k}` {b} → {v}" for k, (b, v) in d.items())
         key = (row["arm"], row["space"])
         if changes.setdefault(key, text) != text:
@@ -336,7 +342,8 @@ def run(a) -> dict:
                                 f"{changes[key]!r} against {text!r} ({r})")
     lengths = {s: runs.loc[(runs["arm"] == BASELINE) & (runs["space"] == s), "length_3m"].to_numpy(float)
                for s in runs["space"].unique()}
-    runs["status"] = [status(r, lengths[r["space"]], a.cap) for r in runs.to_dict("records")]
+    runs["status"] = [status(r, lengths.get(base_space(r["space"]), np.array([])), a.cap)
+                      for r in runs.to_dict("records")]
     runs = runs.sort_values(["arm", "space", "seed"], key=lambda c: c.map(space_order) if c.name == "space" else c)
     arms = arm_rows(runs, changes)
     screens = [screen(r.arm, r.space, out, a.screen) for r in arms.itertuples()]

@@ -40,7 +40,8 @@ def parse_args(argv=None):
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--policy", default="zero", help="'zero', a training run (dir or .pt) or pretrained:<name>")
-    p.add_argument("--action", choices=("task", "joint"), default="task", help="action space for --policy zero")
+    p.add_argument("--action", choices=("task", "joint", "task_ik"), default="task",
+                   help="action space for --policy zero")
     p.add_argument("--frame", choices=("pelvis", "heading"), default=None,
                    help="task-space frame for --policy zero (default: conf/action/task.yaml's)")
     p.add_argument("--override", action="append", default=[],
@@ -64,7 +65,7 @@ def build(a):
     if a.policy == "zero":
         ov = [f"action={a.action}", *([f"action.frame={a.frame}"] if a.frame else []), *a.override]
         cfg = train_config(ov)
-        label = f"zero_{a.action}" + (f"_{cfg.action.frame}" if a.action == "task" else "")
+        label = f"zero_{a.action}" + (f"_{cfg.action.frame}" if a.action != "joint" else "")
     else:
         from tsloco.runs import CheckpointError, open_run
 

@@ -112,8 +112,10 @@ def parse_variant(text: str) -> Variant:
         ls = float(ls)
     except ValueError:
         raise AnalysisError(f"--variants: expected SPACE:LOG_STD like task:-2.5, got {text!r}") from None
-    if space not in ("task", "joint"):
-        raise AnalysisError(f"--variants: unknown action space {space!r}; valid: task, joint")
+    from tsloco.sim.batch import ACTIONS
+
+    if space not in ACTIONS:
+        raise AnalysisError(f"--variants: unknown action space {space!r}; valid: {', '.join(ACTIONS)}")
     if np.isnan(ls) or ls == np.inf:
         raise AnalysisError(f"--variants: log σ must be a number or -inf (no noise), got {text!r}")
     return Variant(space, ls)
@@ -242,7 +244,7 @@ def summarize(df: pd.DataFrame, variants, stats: dict, cell: float, upright_tilt
                            "feet": feet})
     by = {(p["variant"], p["scenario"]): p for p in panels}
     ratios = {}
-    for t in (v for v in variants if v.space == "task"):
+    for t in (v for v in variants if v.space != "joint"):  # task space, and task residuals through IK
         for j in (v for v in variants if v.space == "joint" and np.isinf(v.log_std) == np.isinf(t.log_std)):
             ratios[f"{t.key}/{j.key}"] = {
                 sc: {k: by[(t.key, sc)][k] / by[(j.key, sc)][k] if by[(j.key, sc)][k] else float("nan")

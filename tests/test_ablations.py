@@ -22,6 +22,9 @@ ARMS = {  # arm: (what it changes from +experiment=walk, for both spaces unless 
     "ablate_logstd-1.5": {"action.log_std": ({"task": -2.5, "joint": -1.5}, -1.5)},
     "ablate_vref_swing": {"gains.xd_ref_swing": (0.0, 1.0)},
     "ablate_init_ref": {"env.init_joint_vel": ("zero", "reference")},
+    "ablate_task_ik": {"action.name": ({"task": "task", "joint": "joint"}, "task_ik"),
+                       "action.log_std": ({"task": -2.5, "joint": -1.5}, -2.5),
+                       "action.frame": ({"task": "pelvis", "joint": "heading"}, "pelvis")},
     "paper": {"ppo.learning_rate": (1e-3, 1e-4), "ppo.learning_rate_steps": ([[3.01e6, 3e-4]], []),
               "env.max_tilt_deg": (30, None)},
 }
@@ -41,7 +44,7 @@ def test_walk_is_the_five_seeds_recipe_and_each_arm_changes_one_thing(space):
     saved = ablations.flat_config(os.path.join(ROOT, "runs", f"{space}_fast_step_s4"))
     assert ablations.differs(_flat(walk), saved) == {}
     for arm, change in ARMS.items():
-        cfg = compose("train", [f"action={space}", f"+experiment={arm}"])
+        cfg = compose("train", [f"+experiment={arm}"] + ([] if arm == "ablate_task_ik" else [f"action={space}"]))
         validate(cfg)
         expect = {k: (b[space] if isinstance(b, dict) else b, v) for k, (b, v) in change.items()}
         expect = {k: bv for k, bv in expect.items() if bv[0] != bv[1]}  # joint space's log σ is −1.5 already

@@ -12,7 +12,7 @@ from tsloco.control.gains import Gains, GainError
 from tsloco.control.task_space import JointPDController, TaskSpaceController
 from states import random_state
 from tsloco.dynamics import MujocoDynamics, PinocchioDynamics
-from tsloco.control.laws import ControlGains, controller_torque
+from tsloco.control.laws import TASK, ControlGains, controller_torque
 from tsloco.dynamics.mujoco_compiled import LegLayout, MjArrays, leg_task_dynamics_from_data
 from tsloco.sim.batch import BatchLoop
 from tsloco.references.table import F_REF, N_CHANNELS, PHI, Q_MOTOR, X_REF, XD_REF, RefTable
@@ -147,7 +147,7 @@ def test_backends_and_compiled_loop_give_the_same_torques(robot, rng, frame, w, 
         ref = np.zeros(N_CHANNELS)
         ref[F_REF], ref[PHI], ref[XD_REF], ref[Q_MOTOR] = F.ravel(), phi, xd_ref.ravel(), q_motor
         residual = np.r_[(x_tgt - 0.0).ravel(), theta - g.theta_ref(q_motor)]
-        t_kernel, _, _ = controller_torque(True, est.motor_pos, est.motor_vel, ref, residual,
+        t_kernel, _, _ = controller_torque(TASK, est.motor_pos, est.motor_vel, ref, residual,
                                            MjArrays.of(d), layout, ControlGains.from_gains(g))
         scale = np.abs(t_mj).max()
         assert np.abs(t_pin - t_mj).max() <= 1e-6 * scale
@@ -319,3 +319,33 @@ def test_orientation_targets_from_the_reference_follow_its_ik_angles():
               f"max |θ − θ_ref| {np.round(np.abs(q - q_ref)[late].max(0), 3)} rad")
         assert sweep[[1, 3]].min() > 0.3  # the IK foot angle really moves through the stride
         assert err.max() < 0.08
+
+
+def test_task_residuals_through_ik_move_the_feet_by_the_residual_under_joint_pd():
+    """``action=task_ik``: joint PD to q_ref + J⁺ x^δ. With zero residuals it is the joint
+    baseline, bit for bit. On a hung robot without gravity (so that the PD settles at its
+    target and no spring is loaded) a foot residual x^δ moves that foot, measured from
+    MuJoCo's site and pelvis poses (x = Rᵀ (p_foot − p_pelvis)), by x^δ up to the IK's
+    second-order error, and leaves the other foot where it was."""
+    def feet(loop):
+        d = loop.datas[0]
+        mujoco.mj_forward(loop.m, d)
+        R = d.xmat[loop.idx.pelvis_body].reshape(3, 3)
+        return (d.site_xpos[loop.idx.foot_site] - d.xpos[loop.idx.pelvis_body]) @ R
+
+    def settle(action, residual):
+        loop = BatchLoop(1, action, "hung", threads=1, frame="pelvis")
+        loop.m.opt.gravity[:] = 0.0
+        for _ in range(80):  # 2 s
+            loop.run(np.asarray(residual, float)[None], n_ticks=50)
+        return loop
+
+    zero = np.zeros(10)
+    joint, ik0 = settle("joint", zero), settle("task_ik", zero)
+    assert np.array_equal(joint.datas[0].qpos, ik0.datas[0].qpos)
+    x0 = feet(ik0)
+    for dx in ([0.04, 0.0, 0.0], [0.0, 0.02, 0.0], [0.0, 0.0, 0.04], [-0.03, 0.0, -0.03]):
+        moved = feet(settle("task_ik", np.r_[dx, zero[3:]])) - x0
+        print(f"residual {dx} m: left foot moved {np.round(moved[0], 4)} m, right {np.round(moved[1], 4)} m")
+        assert np.abs(moved[0] - dx).max() <= 0.1 * np.abs(dx).max()  # second order in |x^δ|
+        assert np.abs(moved[1]).max() <= 1e-4

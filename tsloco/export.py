@@ -77,6 +77,7 @@ def sidecar(run: Run, files: dict) -> dict:
 
     from tsloco.config import env_config, reference_table
     from tsloco.eval.rollout import action_names
+    from tsloco.sim.batch import FOOT_ACTIONS
     from tsloco.training.run_files import git_sha
 
     cfg = run.config
@@ -84,7 +85,7 @@ def sidecar(run: Run, files: dict) -> dict:
     action = str(cfg.action.name)
     reference = reference_table(cfg)
     plain = lambda node: OmegaConf.to_container(node, resolve=True)  # noqa: E731
-    units = ["m"] * 6 + ["rad"] * 4 if action == "task" else ["rad"] * 10
+    units = ["m"] * 6 + ["rad"] * 4 if action in FOOT_ACTIONS else ["rad"] * 10
     return {
         "format": "tsloco-policy/1",
         "paper": "Duan et al., Learning Task Space Actions for Bipedal Locomotion, ICRA 2021",
@@ -102,7 +103,10 @@ def sidecar(run: Run, files: dict) -> dict:
                        "relative to the pelvis); hip yaw / foot pitch: theta_target = "
                        + ("q_ref(phase, v_cmd)[hip yaw, foot]" if cfg.gains.get("orient_target", "neutral")
                           == "reference" else "orient_neutral") + " + residual[6:10]"
-                       if action == "task" else "; q_target = q_ref(phase, v_cmd) + residual (motor order)"),
+                       if action == "task" else "; q_target = q_ref(phase, v_cmd) + residual (motor order)"
+                       if action == "joint" else "; q_target = q_ref(phase, v_cmd) + J(q)^+ residual[0:6] on hip roll, "
+                       "hip pitch, knee (differential IK, the task-space frame) and q_ref + residual[6:10] on hip yaw, "
+                       "foot, into the joint PD"),
                    "deterministic": "tanh of the actor's mean; training noise log_std below is not applied",
                    "log_std": float(cfg.action.log_std)},
         "action_space": action,

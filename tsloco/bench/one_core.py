@@ -104,7 +104,7 @@ def python_loop_compiled_controller_steps_per_s(steps: int = 10) -> float:
     ``mj_step2``."""
     from tsloco.control.gains import Gains
     from tsloco.sim.actuator import actuate
-    from tsloco.control.laws import ControlGains, controller_torque_into, controller_work
+    from tsloco.control.laws import TASK, ControlGains, controller_torque_into, controller_work
     from tsloco.dynamics.mujoco_compiled import LegLayout, MjArrays
     from tsloco.references.table import RefTable
     from tsloco.sim.single import CassieSim
@@ -122,7 +122,7 @@ def python_loop_compiled_controller_steps_per_s(steps: int = 10) -> float:
         nonlocal head
         mujoco.mj_step1(m, d)
         q, qd = d.qpos[idx.motor_qpos], d.qvel[idx.motor_dof]
-        controller_torque_into(True, q, qd, row, res, data, lay, gains, work)
+        controller_torque_into(TASK, q, qd, row, res, data, lay, gains, work)
         applied, head = actuate(work.tau, qd, idx.torque_limit, idx.max_speed, buf, head, True)
         d.ctrl[idx.actuator] = applied / idx.gear
         mujoco.mj_step2(m, d)

@@ -17,6 +17,15 @@ Per leg, in the task-space frame (``action.frame``: pelvis or heading; conventio
 * τ_orient = K_P^j (θ_tgt − θ) − K_D^j θ̇ on hip yaw and foot pitch, θ_tgt = θ_ref + θ^δ
   with θ_ref the paper's constant neutral angles or (``gains.orient_target: reference``)
   the reference's IK angles of those motors at the current phase.
+
+Three action spaces (``mode``): ``JOINT`` (the baseline: residual joint angles into joint
+PD), ``TASK`` (the paper's: residual foot positions into the inverse-dynamics controller
+above) and ``TASK_IK``, which isolates the parameterization from the controller: the same
+foot residuals x^δ, turned into joint targets by the leg's differential IK each tick and
+fed to the baseline's joint PD, q_tgt = q_ref + J(q)⁺ x^δ on hip roll, hip pitch and knee
+(J the foot's Jacobian on those motors in the task-space frame, the loops eliminated;
+J⁺ = Jᵀ (J Jᵀ + λ² I)⁻¹, damped least squares, λ = ``IK_DAMPING``), and q_ref + θ^δ on hip
+yaw and foot. With zero residuals it is the joint baseline exactly; no Λ, no F_ref.
 """
 
 from __future__ import annotations
@@ -29,6 +38,11 @@ from numba import njit
 from tsloco.dynamics.mujoco_compiled import LegWork, leg_task_dynamics_into, leg_work
 from tsloco.references.table import F_REF, PHI, Q_MOTOR, X_REF, XD_REF
 from tsloco.robot.state import FOOT, HIP_YAW, TASK_MOTORS
+
+
+JOINT, TASK, TASK_IK = 0, 1, 2  # the ``mode`` of controller_torque_into
+MODES = {"joint": JOINT, "task": TASK, "task_ik": TASK_IK}
+IK_DAMPING = 1e-3  # λ (m) of TASK_IK's damped least squares: negligible against Cassie's J (~0.5 m/rad)
 
 
 class ControlGains(NamedTuple):
@@ -123,11 +137,33 @@ def joint_pd_torque(q, qd, q_tgt, kp, kd):
     return tau
 
 
+@njit(cache=True, inline="always")
+def dls_step_into(dq, J, dx, lam, A):
+    """dq (3,) = Jᵀ (J Jᵀ + λ² I)⁻¹ dx for one leg's J (3, 3): the differential-IK step that
+    moves the foot by dx (damped least squares; ``A`` (3, 3) scratch). Plain loops and a
+    3 × 3 cofactor inverse (no BLAS call for 3 × 3)."""
+    for r in range(3):
+        for c in range(3):
+            A[r, c] = J[r, 0] * J[c, 0] + J[r, 1] * J[c, 1] + J[r, 2] * J[c, 2] + (lam * lam if r == c else 0.0)
+    c00 = A[1, 1] * A[2, 2] - A[1, 2] * A[2, 1]
+    c01 = A[1, 2] * A[2, 0] - A[1, 0] * A[2, 2]
+    c02 = A[1, 0] * A[2, 1] - A[1, 1] * A[2, 0]
+    det = A[0, 0] * c00 + A[0, 1] * c01 + A[0, 2] * c02
+    y0 = (c00 * dx[0] + (A[0, 2] * A[2, 1] - A[0, 1] * A[2, 2]) * dx[1]
+          + (A[0, 1] * A[1, 2] - A[0, 2] * A[1, 1]) * dx[2]) / det
+    y1 = (c01 * dx[0] + (A[0, 0] * A[2, 2] - A[0, 2] * A[2, 0]) * dx[1]
+          + (A[0, 2] * A[1, 0] - A[0, 0] * A[1, 2]) * dx[2]) / det
+    y2 = (c02 * dx[0] + (A[0, 1] * A[2, 0] - A[0, 0] * A[2, 1]) * dx[1]
+          + (A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0]) * dx[2]) / det
+    for n in range(3):
+        dq[n] = J[0, n] * y0 + J[1, n] * y1 + J[2, n] * y2
+
+
 class ControllerWork(NamedTuple):
     """Preallocated arrays of :func:`controller_torque_into`: the torque τ (10,), the feet's
     targets x_tgt (2, 3), the reference's F_ref and ẋ_ref (2, 3) and φ (2,) of this tick,
     θ_tgt (4,), the orientation torque (10,), scratch (3,) ×2, the joint-space target
-    q_tgt (10,), and the leg dynamics' :class:`~tsloco.dynamics.mujoco_compiled.LegWork`
+    q_tgt (10,), scratch (3, 3), and the leg dynamics' :class:`~tsloco.dynamics.mujoco_compiled.LegWork`
     (whose ``x`` holds the feet)."""
 
     tau: np.ndarray
@@ -140,6 +176,7 @@ class ControllerWork(NamedTuple):
     a: np.ndarray
     f: np.ndarray
     q_tgt: np.ndarray
+    A: np.ndarray
     leg: LegWork
 
 
@@ -149,13 +186,14 @@ def controller_work(lay):
     leg = leg_work(lay)
     leg.x[:] = 0.0
     return ControllerWork(np.empty(10), np.zeros((2, 3)), np.empty((2, 3)), np.empty((2, 3)), np.empty(2),
-                          np.empty(4), np.empty(10), np.empty(3), np.empty(3), np.empty(10), leg)
+                          np.empty(4), np.empty(10), np.empty(3), np.empty(3), np.empty(10), np.empty((3, 3)), leg)
 
 
 @njit(cache=True, inline="always")
-def controller_torque_into(task, q, qd, ref, residual, data, lay, gains, work):
+def controller_torque_into(mode, q, qd, ref, residual, data, lay, gains, work):
     """Commanded motor torques of one tick into ``work.tau`` (10,), with the feet x in
-    ``work.leg.x`` and their targets in ``work.x_tgt`` (2, 3; zero in joint space);
+    ``work.leg.x`` and their targets in ``work.x_tgt`` (2, 3; zero in joint space); ``mode``:
+    ``JOINT``, ``TASK`` or ``TASK_IK`` (module docstring);
     ``work``: a :class:`ControllerWork`, so nothing is allocated per tick.
 
     ``q``, ``qd``: motor encoders (10,); ``ref``: the reference row at the current phase
@@ -164,10 +202,28 @@ def controller_torque_into(task, q, qd, ref, residual, data, lay, gains, work):
     and :class:`~tsloco.dynamics.mujoco_compiled.LegLayout`; ``gains``: :class:`ControlGains`.
     Task space: x_target = x_ref + residual[0:6], θ_target = θ_ref + residual[6:10] (θ_ref:
     θ_neutral, or the reference's hip-yaw and foot angles when ``gains.orient_ref`` is 1),
-    τ = τ_ID + τ_orient. Joint space: τ = K_P (q_ref + residual − q) − K_D q̇.
+    τ = τ_ID + τ_orient. Joint space: τ = K_P (q_ref + residual − q) − K_D q̇. Task-space
+    residuals through IK: the joint PD with q_tgt = q_ref + J⁺ residual[0:6] (per leg, on
+    hip roll, hip pitch, knee) and q_ref + residual[6:10] on hip yaw and foot.
     """
     tau = work.tau
-    if task:
+    if mode == TASK_IK:
+        leg = work.leg
+        leg_task_dynamics_into(data, lay, leg)  # J (and x, for the logs) in the task-space frame
+        x_ref, q_ref = ref[X_REF], ref[Q_MOTOR]
+        for i in range(10):
+            work.q_tgt[i] = q_ref[i]
+        for k in range(2):
+            for r in range(3):
+                work.x_tgt[k, r] = x_ref[3 * k + r] + residual[3 * k + r]
+            dls_step_into(work.a, leg.J[k], residual[3 * k:3 * k + 3], IK_DAMPING, work.A)
+            for n in range(3):
+                work.q_tgt[5 * k + TASK_MOTORS[n]] += work.a[n]
+            work.q_tgt[5 * k + HIP_YAW] += residual[6 + 2 * k]
+            work.q_tgt[5 * k + FOOT] += residual[7 + 2 * k]
+        joint_pd_torque_into(tau, q, qd, work.q_tgt, gains.kp_joint, gains.kd_joint)
+        return
+    if mode == TASK:
         leg = work.leg
         leg_task_dynamics_into(data, lay, leg)
         x_ref, F_ref, xd_ref, phi = ref[X_REF], ref[F_REF], ref[XD_REF], ref[PHI]
@@ -199,9 +255,9 @@ def controller_torque_into(task, q, qd, ref, residual, data, lay, gains, work):
 
 
 @njit(cache=True)
-def controller_torque(task, q, qd, ref, residual, data, lay, gains):
+def controller_torque(mode, q, qd, ref, residual, data, lay, gains):
     """Commanded motor torques (10,) of one tick, plus feet x and targets (2, 3):
     :func:`controller_torque_into` with a fresh workspace."""
     work = controller_work(lay)
-    controller_torque_into(task, q, qd, ref, residual, data, lay, gains, work)
+    controller_torque_into(mode, q, qd, ref, residual, data, lay, gains, work)
     return work.tau, work.leg.x, work.x_tgt

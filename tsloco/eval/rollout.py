@@ -32,6 +32,7 @@ from tqdm import tqdm
 from tsloco.env.cassie_env import ACT_DIM, sanitize_actions
 from tsloco.env.rewards import TERMS
 from tsloco.references.table import F_REF, PHI, X_REF
+from tsloco.sim.batch import FOOT_ACTIONS
 from tsloco.robot.state import frame_to_heading
 from tsloco.viz.robot import Kinematics
 
@@ -49,8 +50,8 @@ JOINT_ACTION_NAMES = tuple(f"{s}_{j}" for s in ("left", "right")
 
 
 def action_names(action: str) -> tuple[str, ...]:
-    """Action order of conventions.md ("Actions") for ``task`` or ``joint``."""
-    return TASK_ACTION_NAMES if action == "task" else JOINT_ACTION_NAMES
+    """Action order of conventions.md ("Actions") for ``task`` (and ``task_ik``) or ``joint``."""
+    return TASK_ACTION_NAMES if action in FOOT_ACTIONS else JOINT_ACTION_NAMES
 
 
 @dataclass
@@ -133,7 +134,7 @@ def rollout(env, policy, n_steps: int, progress: bool = True, desc: str = "eval"
                 break
     arr = {k: np.stack(v, axis=1) for k, v in buf.items()}  # (N, S, ...)
     frame = getattr(loop, "frame", "heading")
-    if env.action == "task" and frame != "heading":  # the controller's frame -> the heading frame H
+    if env.action in FOOT_ACTIONS and frame != "heading":  # the controller's frame -> the heading frame H
         quat = arr["qpos"][..., 3:7]
         arr["x_target"] = frame_to_heading(quat, arr["x_target"], frame)
         for ch in (X_REF, F_REF):
@@ -179,7 +180,7 @@ def episode_table(ep: Episode, kin: Kinematics, rate: str = "policy") -> pd.Data
         cols[f"base_v{c}"] = qvel[:, i]
     for i, c in enumerate("wxyz"):
         cols[f"base_q{c}"] = qpos[:, 3 + i]
-    target = pick(ep.x_target) if ep.action == "task" else np.full((len(tick), 6), np.nan)
+    target = pick(ep.x_target) if ep.action in FOOT_ACTIONS else np.full((len(tick), 6), np.nan)
     for name, v in (("foot", kin.feet_in_heading(qpos).reshape(-1, 6)), ("target", target),
                     ("xref", ref[:, X_REF]), ("grf", grf), ("fref", fref)):
         for j, side in enumerate("lr"):

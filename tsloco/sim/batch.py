@@ -16,7 +16,8 @@ Per tick and simulation:
    :class:`~tsloco.references.table.RefTable`, advanced by dt / period(v_cmd);
 3. the controller (:func:`tsloco.control.laws.controller_torque_into`): task space
    x_target = x_ref + residual[0:6], θ_target = θ_neutral + residual[6:10],
-   τ = τ_ID + τ_orient; joint space τ = K_P (q_ref + residual − q) − K_D q̇;
+   τ = τ_ID + τ_orient; joint space τ = K_P (q_ref + residual − q) − K_D q̇; task residuals
+   through IK (``task_ik``): joint PD to q_ref + J⁺ residual;
 4. the actuator model (clip, delay line, torque–speed curve) → ``ctrl``;
 5. ``mj_step2``; a non-finite state stops that simulation and flags it.
 """
@@ -31,7 +32,7 @@ import numpy as np
 from numba import njit, prange
 
 from tsloco.control.gains import Gains
-from tsloco.control.laws import ControlGains, controller_torque_into, controller_work
+from tsloco.control.laws import MODES, ControlGains, controller_torque_into, controller_work
 from tsloco.dynamics.libmujoco import (OBJ_SITE, as_ptr, mj_kinematics, mj_objectVelocity, mj_step1, mj_step2,
                                       profiler_timers)
 from tsloco.dynamics.mujoco_compiled import LegLayout, MjArrays
@@ -42,7 +43,8 @@ from tsloco.robot.state import RobotIndex
 from tsloco.sim.actuator import ActuatorArrays, ActuatorConfig, actuate_into
 from tsloco.sim.tick_sums import N_FEATURES, TickSumOptions, accumulate_features, add_grf
 
-ACTIONS = ("task", "joint")
+ACTIONS = ("task", "joint", "task_ik")  # laws.MODES: the paper's two, and task residuals through IK
+FOOT_ACTIONS = ("task", "task_ik")  # action spaces whose residuals are foot positions (+ yaw, foot)
 
 
 # fields of mjData the kernel reads or writes, by address (stable: not in the arena)
@@ -112,7 +114,7 @@ class TickLogs(NamedTuple):
 
 @njit(cache=True)
 def _run_sim(e, n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, motors, layout, sums, opts,
-             logs, task, phase, alive, heads):
+             logs, mode, phase, alive, heads):
     """Simulation ``e``'s ``n_ticks`` ticks (the loop of the module docstring). One call per
     simulation and policy step: the per-tick functions are inlined into it (``inline=
     "always"``), which spares the per-call cost of passing the layout's and workspaces'
@@ -155,7 +157,7 @@ def _run_sim(e, n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, 
             site_vel[k] = vel6[3:6]
         accumulate_features(acc, qpos, qvel, qacc, site_xpos, site_xmat, site_vel, layout.foot_site,
                             ref, opts)
-        controller_torque_into(task, q, qd, ref, cmd.residual[e], data, layout, gains, work)
+        controller_torque_into(mode, q, qd, ref, cmd.residual[e], data, layout, gains, work)
         heads[e] = actuate_into(applied, work.tau, qd, actuators.tau_max, actuators.omega_max,
                                 delay.buffers[e], heads[e], actuators.speed_limit)
         for i in range(10):
@@ -184,7 +186,7 @@ def _run_sim(e, n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, 
 
 @njit(parallel=True, cache=True)
 def _run(n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, motors, layout, sums, opts,
-         logs, task):
+         logs, mode):
     # arrays written by the simulations are unpacked here, outside the prange: numba 0.68
     # silently drops element writes made through a NamedTuple's array attribute inside a
     # prange (tests/test_env.py replays the delay line and phase against the Python path);
@@ -193,14 +195,14 @@ def _run(n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, motors,
     for e in prange(sims.data.shape[0]):
         if alive[e]:
             _run_sim(e, n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, motors, layout, sums,
-                     opts, logs, task, phase, alive, heads)
+                     opts, logs, mode, phase, alive, heads)
 
 
 class BatchLoop:
     """N Cassie simulations stepped by the compiled 2 kHz loop.
 
-    ``action``: ``task`` (the paper's task-space controller) or ``joint`` (PD
-    baseline). ``threads``: numba threads (default: all cores). ``run(residual,
+    ``action``: ``task`` (the paper's task-space controller), ``joint`` (PD
+    baseline) or ``task_ik`` (task residuals into the joint PD through differential IK). ``threads``: numba threads (default: all cores). ``run(residual,
     n_ticks)`` advances every simulation ``n_ticks`` with the residual (N, 10) held.
     """
 
@@ -303,7 +305,7 @@ class BatchLoop:
         _run(n_ticks, self.sims, self.cmd, self.reference.table, self.reference.speeds, self.dt,
              self._control_gains, self.actuators, self.delay, self.motors, self.layout,
              self.features, TickSumOptions(float(swing_height), bool(swing_vel_weight)), logs,
-             self.action == "task")
+             MODES[self.action])
         if log:
             return {"tau": logs.tau, "x": logs.x, "x_target": logs.x_target, "qpos": logs.qpos,
                     "qvel": logs.qvel, "grf": logs.grf, "ref": logs.ref}

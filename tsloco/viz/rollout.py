@@ -28,6 +28,7 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from tsloco.references.table import BASE_Z, F_REF, PHI, X_REF
+from tsloco.sim.batch import FOOT_ACTIONS
 from tsloco.viz.robot import Kinematics, body_names, heading_to_world, rotate_heading, visual_geoms
 
 FORCE_SCALE = 1000.0  # N per metre of arrow
@@ -109,7 +110,7 @@ def log_episode(rec: rr.RecordingStream, m, ep, prefix: str, hz: float = 200.0, 
 
     base_p, base_q = qpos[:, 0:3], qpos[:, 3:7]
     feet = {"measured": soles, "reference": heading_to_world(base_p, base_q, ref[:, X_REF].reshape(K, 2, 3))}
-    if ep.action == "task":
+    if ep.action in FOOT_ACTIONS:
         feet["target"] = heading_to_world(base_p, base_q, flat(ep.x_target)[ticks].reshape(K, 2, 3))
     for kind, pts in feet.items():
         path = f"{world}/feet/{kind}"
