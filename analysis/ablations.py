@@ -23,6 +23,9 @@ same grid:
   baseline seed's of the same space: the early-stop rule), or ``trained to <n> M`` (none
   of these yet: in progress, or stopped by hand).
 
+The early signal, for runs that have not walked yet: the mean episode length (of 150) at
+0.5, 1, 2 and 3 M samples (± 0.1 M), the arm's mean over its seeds.
+
 Per arm and space (task residuals through IK, ``action=task_ik``, against task space): seeds, how many walk, mean ± std (n − 1) of each measure over the runs
 that reach it, the ratio of the first-walk mean to the baseline's, and the exact two-sided
 Mann–Whitney U test of first-walk samples against the baseline (scipy). A run that has not
@@ -63,7 +66,12 @@ BASELINE = "walk"
 DEFAULT_BASELINE = ("runs/task_fast_step_s[0-4]", "runs/joint_fast_step_s[0-4]")
 # keys that do not change what is learned: left out of an arm's difference from the baseline
 IGNORED = ("seed", "resume", "experiment_name", "train.", "log.", "env.workers", "hydra")
-WINDOW_3M = (2.9e6, 3.1e6)
+CHECKPOINTS_M = (0.5, 1, 2, 3)  # mean episode length at these samples (M, ± 0.1 M): the early signal
+
+
+def length_key(millions: float) -> str:
+    """The column of the mean episode length at ``millions`` M samples: length_0p5M, length_3M."""
+    return f"length_{millions:g}M".replace(".", "p")
 BASELINE_SPACE = {"task_ik": "task"}  # task residuals through IK (arm g) are compared with task space
 
 
@@ -159,9 +167,10 @@ def walk_measures(table: pd.DataFrame, hold: int) -> dict:
     return out
 
 
-def length_at_3m(metrics: pd.DataFrame) -> float:
-    """Mean episode length over the iterations at 2.9–3.1 M samples (NaN if not there yet)."""
-    m = metrics[(metrics["samples"] >= WINDOW_3M[0]) & (metrics["samples"] <= WINDOW_3M[1])]
+def length_at(metrics: pd.DataFrame, millions: float) -> float:
+    """Mean episode length over the iterations within ± 0.1 M of ``millions`` M samples
+    (NaN if the run is not there yet)."""
+    m = metrics[(metrics["samples"] - millions * 1e6).abs() <= 0.1e6]
     return float(m["mean_episode_length"].mean()) if len(m) else np.nan
 
 
@@ -181,7 +190,8 @@ def run_row(run: str, arm: str, a) -> dict:
     row = {"arm": arm, "space": info["space"], "seed": info["seed"], "run": os.path.basename(os.path.normpath(run)),
            "trained_samples": float(metrics["samples"].iloc[-1]), "trained_iteration": int(metrics["iteration"].iloc[-1]),
            **walk_measures(table, a.hold),
-           "star_samples": star_samples(metrics, info["horizon"]), "length_3m": length_at_3m(metrics)}
+           "star_samples": star_samples(metrics, info["horizon"]),
+           **{length_key(n): length_at(metrics, n) for n in CHECKPOINTS_M}}
     return row
 
 
@@ -190,8 +200,8 @@ def status(row: dict, baseline_lengths: np.ndarray, cap: float) -> str:
         return "holds"
     if row["trained_samples"] >= cap:
         return "cap"
-    if (row["arm"] != BASELINE and not np.isnan(row["length_3m"]) and len(baseline_lengths)
-            and row["length_3m"] < np.nanmin(baseline_lengths)):
+    if (row["arm"] != BASELINE and not np.isnan(row[length_key(3)]) and len(baseline_lengths)
+            and row[length_key(3)] < np.nanmin(baseline_lengths)):
         return "behind at 3 M"
     return f"trained to {row['trained_samples'] / 1e6:.2f} M"
 
@@ -233,6 +243,9 @@ def arm_rows(runs: pd.DataFrame, changes: dict) -> pd.DataFrame:
         for what in ("first", "hold", "star"):
             mean, std, n = _stats(g[f"{what}_samples"])
             row.update({f"{what}_mean": mean, f"{what}_std": std, f"{what}_n": n})
+        for n in CHECKPOINTS_M:
+            v = g[length_key(n)].dropna()
+            row[length_key(n)] = v.mean() if len(v) else np.nan
         row["first_per_seed"] = " / ".join("—" if np.isnan(v) else f"{v / 1e6:.2f}" for v in g["first_samples"])
         bmean = base["first_samples"].mean() if len(base) else np.nan
         row["first_ratio"] = row["first_mean"] / bmean if arm != BASELINE else 1.0
@@ -274,15 +287,18 @@ def _of(v, std, n, seeds) -> str:
 
 def markdown(arms: pd.DataFrame) -> str:
     lines = ["| arm | space | differs from `walk` | seeds walking | first walk per seed (M) | first walk mean ± std (M)"
-             " | × walk | Mann–Whitney p | hold mean ± std (M) | ★ mean ± std (M) | status | zero-residual episode (steps) |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             " | × walk | Mann–Whitney p | hold mean ± std (M) | ★ mean ± std (M) | status | zero-residual episode (steps)"
+             " | mean episode length at 0.5 / 1 / 2 / 3 M samples |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in arms.itertuples():
         p = "—" if np.isnan(r.p) else f"{r.p:.3f}" + (" (provisional)" if r.provisional else "")
         ratio = "—" if np.isnan(r.first_ratio) else f"{r.first_ratio:.2f}"
         lines.append(f"| {r.arm} | {r.space} | {r.differs or '—'} | {r.first_n} of {r.seeds} | {r.first_per_seed} | "
                      f"{_m(r.first_mean, r.first_std)} | {ratio} | {p} | {_of(r.hold_mean, r.hold_std, r.hold_n, r.seeds)} | "
                      f"{_of(r.star_mean, r.star_std, r.star_n, r.seeds)} | {r.statuses} | "
-                     f"{'—' if np.isnan(r.zero_steps) else f'{r.zero_steps:.1f}'} |")
+                     f"{'—' if np.isnan(r.zero_steps) else f'{r.zero_steps:.1f}'} | "
+                     + " / ".join("—" if np.isnan(getattr(r, length_key(n))) else f"{getattr(r, length_key(n)):.1f}"
+                                  for n in CHECKPOINTS_M) + " |")
     return "\n".join(lines) + "\n"
 
 
@@ -340,7 +356,7 @@ def run(a) -> dict:
         if changes.setdefault(key, text) != text:
             raise AnalysisError(f"the runs of arm {row['arm']} ({row['space']}) differ from each other: "
                                 f"{changes[key]!r} against {text!r} ({r})")
-    lengths = {s: runs.loc[(runs["arm"] == BASELINE) & (runs["space"] == s), "length_3m"].to_numpy(float)
+    lengths = {s: runs.loc[(runs["arm"] == BASELINE) & (runs["space"] == s), length_key(3)].to_numpy(float)
                for s in runs["space"].unique()}
     runs["status"] = [status(r, lengths.get(base_space(r["space"]), np.array([])), a.cap)
                       for r in runs.to_dict("records")]
