@@ -65,7 +65,7 @@ from analysis.samples_to_walk import read_table  # noqa: E402
 BASELINE = "walk"
 DEFAULT_BASELINE = ("runs/task_fast_step_s[0-4]", "runs/joint_fast_step_s[0-4]")
 # keys that do not change what is learned: left out of an arm's difference from the baseline
-IGNORED = ("seed", "resume", "experiment_name", "train.", "log.", "env.workers", "hydra")
+IGNORED = ("seed", "resume", "experiment_name", "experiment_spaces", "train.", "log.", "env.workers", "hydra")
 CHECKPOINTS_M = (0.5, 1, 2, 3)  # mean episode length at these samples (M, ± 0.1 M): the early signal
 
 
@@ -91,6 +91,8 @@ def parse_args(argv=None):
     p.add_argument("--cap", type=float, default=8e6, help="samples at which an arm's run stops regardless")
     p.add_argument("--screen", type=int, default=0, metavar="N",
                    help="also the zero-residual screen of every arm, N episodes (0 = only cached screens)")
+    p.add_argument("--no-planned", action="store_true",
+                   help="leave out the conf/experiment arms that have no run yet")
     p.add_argument("--out", default=None)
     a = p.parse_args(argv)
     if a.grid < 1 or a.hold < 1 or a.cap <= 0 or a.screen < 0:
@@ -255,6 +257,36 @@ def arm_rows(runs: pd.DataFrame, changes: dict) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def planned_rows(arms: pd.DataFrame) -> pd.DataFrame:
+    """A row for every arm of ``conf/experiment`` and space it is for (``experiment_spaces``)
+    that has no run yet: what it changes (from the composed configurations) and "not
+    started", so that the table lists the whole campaign and the screens come first."""
+    from omegaconf import OmegaConf
+
+    from tsloco.config import compose
+    from tsloco.defaults import CONF_DIR
+
+    have = set(zip(arms["arm"], arms["space"]))
+    rows = []
+    for path in sorted(glob.glob(os.path.join(CONF_DIR, "experiment", "*.yaml"))):
+        arm = os.path.splitext(os.path.basename(path))[0]
+        if arm == BASELINE:
+            continue
+        for space in OmegaConf.load(path).get("experiment_spaces") or ():
+            if (arm, space) in have:
+                continue
+            cfg = _flatten(OmegaConf.to_container(compose("train", [f"action={space}", f"+experiment={arm}"])))
+            base = _flatten(OmegaConf.to_container(compose("train", [f"action={base_space(space)}",
+                                                                     f"+experiment={BASELINE}"])))
+            rows.append({"arm": arm, "space": space, "seeds": 0, "statuses": "not started",
+                         "differs": ", ".join(f"`{k}` {b} → {v}" for k, (b, v) in differs(cfg, base).items()),
+                         "first_per_seed": "—", "provisional": False,
+                         **{c: np.nan for c in arms.columns if c.endswith(("_mean", "_std", "_ratio", "M"))
+                            or c in ("U", "p")},
+                         **{f"{w}_n": 0 for w in ("first", "hold", "star")}})
+    return pd.concat([arms, pd.DataFrame(rows)], ignore_index=True) if rows else arms
+
+
 def screen(arm: str, space: str, out: str, episodes: int) -> dict | None:
     """The arm's zero-residual episodes (``analysis/episode_ends.py``), cached in ``out``;
     None when not cached and ``episodes`` is 0, or the arm has no conf/experiment file."""
@@ -362,6 +394,8 @@ def run(a) -> dict:
                       for r in runs.to_dict("records")]
     runs = runs.sort_values(["arm", "space", "seed"], key=lambda c: c.map(space_order) if c.name == "space" else c)
     arms = arm_rows(runs, changes)
+    if not a.no_planned:
+        arms = planned_rows(arms)
     screens = [screen(r.arm, r.space, out, a.screen) for r in arms.itertuples()]
     arms["zero_steps"] = [s["all"]["mean_steps"] if s else np.nan for s in screens]
     arms["zero_episodes"] = [s["episodes"] if s else 0 for s in screens]

@@ -91,7 +91,8 @@ def test_ablation_table_on_synthetic_runs(tmp_path, capsys):
            _run(r, "x1", "task", 1, _walks(20, misses=(60,)), lambda i: 100.0, "armx", vref)]
     slow = [_run(r, "y0", "task", 0, _walks(None, stop=80), lambda i: 50.0, "army", vref),  # behind at 3 M
             _run(r, "y1", "task", 1, None, lambda i: 120.0, "army", vref, n=660)]  # not evaluated; at the cap
-    res = ablations.main([*arm, *slow, "--baseline", *base, "--cap", "3.2e6", "--out", str(tmp_path / "out")])
+    res = ablations.main([*arm, *slow, "--baseline", *base, "--cap", "3.2e6", "--no-planned",
+                           "--out", str(tmp_path / "out")])
     runs = pd.read_csv(tmp_path / "out" / "runs.csv").set_index("run")
     assert runs.loc["b0", "first_samples"] == 300000 and runs.loc["b0", "hold_samples"] == 300000
     assert runs.loc["b0", "star_samples"] == 1.5e6 and pd.isna(runs.loc["b1", "star_samples"])
@@ -135,3 +136,14 @@ def test_zero_residual_screen_of_an_arm_runs_its_recipe_and_is_cached(tmp_path):
     assert s["all"]["end_tilt"] + s["all"]["end_height"] == 2
     assert ablations.screen("walk", "task", str(tmp_path), episodes=0) == s  # cached
     assert ablations.screen("no_such_arm", "task", str(tmp_path), episodes=2) is None
+
+
+def test_the_table_lists_every_planned_arm_with_what_it_changes():
+    arms = pd.DataFrame([{"arm": "walk", "space": "task", "first_mean": 1.0, "length_3M": 100.0, "U": np.nan}])
+    rows = ablations.planned_rows(arms).set_index(["arm", "space"])
+    assert rows.loc[("ablate_orient_ref", "task"), "differs"] == "`gains.orient_target` neutral → reference"
+    assert rows.loc[("ablate_orient_ref", "task"), "statuses"] == "not started"
+    assert rows.loc[("ablate_task_ik", "task_ik"), "differs"].startswith("`action.name` task → task_ik")
+    assert ("ablate_init_ref", "joint") in rows.index and ("paper", "joint") in rows.index
+    assert ("ablate_vref_swing", "joint") not in rows.index  # a task-space arm (experiment_spaces)
+    assert np.isnan(rows.loc[("paper", "task"), "length_3M"])

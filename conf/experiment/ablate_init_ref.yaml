@@ -7,3 +7,4 @@ defaults:
 env:
   init_joint_vel: reference
 experiment_name: ablate_init_ref
+experiment_spaces: [task, joint]  # the action spaces this arm is for (analysis/ablations.py)

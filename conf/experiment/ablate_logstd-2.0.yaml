@@ -7,3 +7,4 @@ defaults:
 action:
   log_std: -2.0
 experiment_name: ablate_logstd-2.0
+experiment_spaces: [task]     # the action spaces this arm is for (analysis/ablations.py)

@@ -8,3 +8,4 @@ defaults:
 gains:
   orient_target: reference
 experiment_name: ablate_orient_ref
+experiment_spaces: [task]     # the action spaces this arm is for (analysis/ablations.py)

@@ -9,3 +9,4 @@ defaults:
   - walk
   - override /action: task_ik
 experiment_name: ablate_task_ik
+experiment_spaces: [task_ik]  # the action spaces this arm is for (analysis/ablations.py)

@@ -8,3 +8,4 @@ defaults:
 gains:
   xd_ref_swing: 1.0
 experiment_name: ablate_vref_swing
+experiment_spaces: [task]     # the action spaces this arm is for (analysis/ablations.py)

@@ -8,3 +8,4 @@ defaults:
 env:
   max_tilt_deg: null
 experiment_name: paper
+experiment_spaces: [task, joint]  # the action spaces this arm is for (analysis/ablations.py)

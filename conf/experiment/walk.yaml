@@ -13,6 +13,7 @@ train:
   iterations: 1600             # 8.04 M samples, the ablations' cap; stop earlier once the bar holds
   save_interval: 10            # the walking bar is evaluated on every 20th checkpoint
 experiment_name: walk          # names the run directory
+experiment_spaces: [task, joint]  # the action spaces an arm is for (analysis/ablations.py)
 hydra:
   run:
     dir: outputs/runs/${now:%Y-%m-%d_%H-%M-%S}_${experiment_name}_${action.name}_s${seed}
