@@ -75,6 +75,9 @@ def length_key(millions: float) -> str:
 BASELINE_SPACE = {"task_ik": "task"}  # task residuals through IK (arm g) are compared with task space
 
 
+COLORS = {**SPACE_COLORS, "task_ik": "tab:purple"}
+
+
 def base_space(space: str) -> str:
     """The baseline space an arm's runs of ``space`` are compared with."""
     return BASELINE_SPACE.get(space, space)
@@ -340,12 +343,14 @@ def _plot(runs: pd.DataFrame, arms: pd.DataFrame, path: str) -> str:
     fig, ax = plt.subplots(figsize=(8, 0.55 * len(arms) + 1.6))
     for k, r in enumerate(arms.itertuples()):
         y = len(arms) - 1 - k
-        color = SPACE_COLORS.get(r.space, "k")
-        base = arms[(arms["arm"] == BASELINE) & (arms["space"] == base_space(r.space))]
-        if len(base) and not np.isnan(base["first_mean"].iloc[0]):
-            m, s = base["first_mean"].iloc[0] / 1e6, np.nan_to_num(base["first_std"].iloc[0]) / 1e6
-            ax.fill_betweenx([y - 0.4, y + 0.4], m - s, m + s, color=color, alpha=0.12, lw=0)
-            ax.plot([m, m], [y - 0.4, y + 0.4], color=color, alpha=0.5, lw=1)
+        color = COLORS.get(r.space, "k")
+        # the baseline's band; task residuals through IK get joint space's too (which does it resemble?)
+        for space in dict.fromkeys([base_space(r.space)] + (["joint"] if r.space == "task_ik" else [])):
+            base = arms[(arms["arm"] == BASELINE) & (arms["space"] == space)]
+            if len(base) and not np.isnan(base["first_mean"].iloc[0]):
+                m, s = base["first_mean"].iloc[0] / 1e6, np.nan_to_num(base["first_std"].iloc[0]) / 1e6
+                ax.fill_betweenx([y - 0.4, y + 0.4], m - s, m + s, color=COLORS[space], alpha=0.12, lw=0)
+                ax.plot([m, m], [y - 0.4, y + 0.4], color=COLORS[space], alpha=0.5, lw=1)
         g = runs[(runs["arm"] == r.arm) & (runs["space"] == r.space)].reset_index(drop=True)
         for j, s in g.iterrows():
             yy = y + (j - (len(g) - 1) / 2) * 0.12
@@ -358,7 +363,8 @@ def _plot(runs: pd.DataFrame, arms: pd.DataFrame, path: str) -> str:
     ax.set_xlabel("samples to the first checkpoint that walks (M)")
     ax.grid(axis="x", alpha=0.3)
     ax.set_title("Ablations: samples to walk per seed (●), ▷ not yet walking at its last evaluated checkpoint;\n"
-                 "band: the walk recipe's mean ± std over 5 seeds of the same space", fontsize=9)
+                 "band: the walk recipe's mean ± std over 5 seeds of the same space (task_ik: task and joint)",
+                 fontsize=9)
     fig.tight_layout()
     return save_figure(fig, path)
 
