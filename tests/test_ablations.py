@@ -147,3 +147,19 @@ def test_the_table_lists_every_planned_arm_with_what_it_changes():
     assert ("ablate_init_ref", "joint") in rows.index and ("paper", "joint") in rows.index
     assert ("ablate_vref_swing", "joint") not in rows.index  # a task-space arm (experiment_spaces)
     assert np.isnan(rows.loc[("paper", "task"), "length_3M"])
+
+
+def test_an_arm_command_line_composes_with_cfg_job(tmp_path):
+    """``python -m tsloco.train +experiment=<arm> ... --cfg job`` prints the arm's configuration
+    (Hydra's flag and its value pass the override check) and starts nothing."""
+    import subprocess
+
+    r = subprocess.run([sys.executable, "-m", "tsloco.train", "+experiment=ablate_orient_ref", "action=task",
+                        "seed=1", "--cfg", "job"], cwd=tmp_path, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    cfg = OmegaConf.create(r.stdout)
+    assert cfg.gains.orient_target == "reference" and cfg.experiment_name == "ablate_orient_ref" and cfg.seed == 1
+    assert not os.path.exists(tmp_path / "outputs")
+    bad = subprocess.run([sys.executable, "-m", "tsloco.train", "+experiment=ablate_nope", "--cfg", "job"],
+                         cwd=tmp_path, capture_output=True, text=True)
+    assert bad.returncode != 0 and "ablate_orient_ref" in bad.stderr  # the valid arms are listed
