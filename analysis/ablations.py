@@ -42,7 +42,7 @@ Outputs in ``--out`` (default ``outputs/figures/ablations``): ``runs.csv``, ``ar
 ``ablations.md`` (the table of docs/results.md), ``ablations.json`` and ``ablations.png``
 (samples to walk per arm, one point per seed, the baseline's mean ± std band behind).
 
-    python analysis/ablations.py runs/ablate_* runs/paper_* --screen 40
+    python analysis/ablations.py runs/ablate_* runs/paper_* --screen 40 --update docs/results.md
 """
 
 from __future__ import annotations
@@ -96,6 +96,9 @@ def parse_args(argv=None):
                    help="also the zero-residual screen of every arm, N episodes (0 = only cached screens)")
     p.add_argument("--no-planned", action="store_true",
                    help="leave out the conf/experiment arms that have no run yet")
+    p.add_argument("--update", metavar="MARKDOWN", default=None,
+                   help="also write the table into this page, between its lines <!-- ablations:begin --> and "
+                        "<!-- ablations:end --> (docs/results.md), and the figure beside it (img/ablations.png)")
     p.add_argument("--out", default=None)
     a = p.parse_args(argv)
     if a.grid < 1 or a.hold < 1 or a.cap <= 0 or a.screen < 0:
@@ -369,6 +372,26 @@ def _plot(runs: pd.DataFrame, arms: pd.DataFrame, path: str) -> str:
     return save_figure(fig, path)
 
 
+BEGIN, END = "<!-- ablations:begin -->", "<!-- ablations:end -->"
+
+
+def update_page(page: str, md: str, figure: str) -> None:
+    """The table into ``page`` between its ``BEGIN`` and ``END`` lines; the figure to
+    ``img/ablations.png`` beside the page."""
+    import shutil
+
+    with open(page) as f:
+        text = f.read()
+    if text.count(BEGIN) != 1 or text.count(END) != 1 or text.index(BEGIN) > text.index(END):
+        raise AnalysisError(f"--update {page}: needs one line {BEGIN} and, after it, one line {END}")
+    head, rest = text.split(BEGIN)
+    tail = rest.split(END)[1]
+    with open(page, "w") as f:
+        f.write(f"{head}{BEGIN}\n{md}{END}{tail}")
+    os.makedirs(os.path.join(os.path.dirname(page) or ".", "img"), exist_ok=True)
+    shutil.copyfile(figure, os.path.join(os.path.dirname(page) or ".", "img", "ablations.png"))
+
+
 def run(a) -> dict:
     out = out_dir(a.out, "ablations")
     baseline = find_runs(a.baseline)
@@ -412,6 +435,8 @@ def run(a) -> dict:
         f.write(md)
     res = {"runs": runs.to_dict("records"), "arms": arms.to_dict("records"), "markdown": md,
            "figure": _plot(runs, arms, os.path.join(out, "ablations.png")), "out": out}
+    if a.update:
+        update_page(a.update, md, res["figure"])
     write_json(res, os.path.join(out, "ablations.json"))
     return res
 

@@ -116,6 +116,11 @@ def test_ablation_table_on_synthetic_runs(tmp_path, capsys):
     md = (tmp_path / "out" / "ablations.md").read_text()
     assert "| armx | task | `gains.xd_ref_swing` 0.0 → 1.0 | 2 of 2 | 0.20 / 0.10 | 0.15 ± 0.07 | 0.38 | 0.200 |" in md
     assert os.path.getsize(tmp_path / "out" / "ablations.png") > 10000
+    page = tmp_path / "page.md"
+    page.write_text("# R\n<!-- ablations:begin -->\nold table\n<!-- ablations:end -->\nafter\n")
+    ablations.update_page(str(page), md, str(tmp_path / "out" / "ablations.png"))
+    assert page.read_text() == f"# R\n<!-- ablations:begin -->\n{md}<!-- ablations:end -->\nafter\n"
+    assert (tmp_path / "img" / "ablations.png").stat().st_size > 10000
     assert "no walking-bar table" in capsys.readouterr().err  # y1: warned, not fatal
     assert res["arms"][0]["arm"] == "walk"
 
