@@ -3,6 +3,7 @@ directory, determinism, resume, Ctrl-C checkpoints (small configs, subprocesses)
 
 import csv
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -115,7 +116,7 @@ def test_resume_may_lower_the_learning_rate_and_nothing_of_the_recipe_else(tmp_p
     for bad in ("env.num_envs=4", "ppo.learning_rate=-1"):
         r = _train([f"resume={run}", bad], tmp_path, check=False)
         assert r.returncode != 0 and "Traceback" not in r.stderr, r.stderr
-        assert ("cannot change on resume (valid: train.iterations" in r.stderr if bad.startswith("env")
+        assert ("env.num_envs cannot change on resume (saved 2, requested 4)" in r.stderr if bad.startswith("env")
                 else "learning_rate" in r.stderr), r.stderr
     assert len(_rows(run)) == 3
 
@@ -140,6 +141,31 @@ def test_resume_records_the_value_an_older_config_was_read_with():
     assert changed == {"gains.xd_ref_swing": [[0.0], [1.0]], "env.init_joint_vel": ["zero", "reference"],
                        "ppo.learning_rate_steps": [[], [[1000, 1e-4]]]}
     assert OmegaConf.select(cfg, "gains.xd_ref_swing") == [1.0]
+
+
+def test_resume_accepts_the_runs_own_command_line_and_names_real_changes():
+    """``resume=RUN`` appended to the run's own command line (group choices and
+    ``+experiment`` included) is accepted; a real change of a key that cannot change is
+    refused with its saved and requested values, in plain numbers."""
+    from omegaconf import OmegaConf
+
+    from tsloco.config import ConfigError, compose
+    from tsloco.training.resume import override_keys, resumed_config
+
+    command = ["+experiment=walk", "action=task", "seed=3", "env.num_envs=32"]
+    saved = OmegaConf.create(OmegaConf.to_container(compose("train", command), resolve=True))
+    cfg, changed = resumed_config(saved, compose("train", command), override_keys(command))
+    assert changed == {} and cfg == saved
+    arm = ["+experiment=ablate_vref_swing", "action=task", "seed=3"]  # a curriculum key, through an experiment
+    cfg, changed = resumed_config(saved, compose("train", arm), override_keys(arm))
+    assert changed == {"gains.xd_ref_swing": [0.0, 1.0]} and cfg.gains.xd_ref_swing == 1.0
+    for bad, expect in (([*command, "action=joint"], "action.name cannot change on resume (saved 'task', requested "
+                                                      "'joint')"),
+                        ([*command, "env.num_envs=4"], "env.num_envs cannot change on resume (saved 32, requested 4)"),
+                        (["+experiment=ablate_logstd-2.0", "action=task"], "action.log_std cannot change on resume "
+                                                                           "(saved -2.5, requested -2.0)")):
+        with pytest.raises(ConfigError, match=re.escape(expect)):
+            resumed_config(saved, compose("train", bad), override_keys(bad))
 
 
 def _start(args, run, tmp_path):

@@ -4,7 +4,10 @@ A resumed run keeps the configuration its checkpoints were trained with. Only th
 in :data:`RESUME_KEYS` can change on resume: the length of training, resources, logging,
 the Adam step (``ppo.learning_rate``, ``ppo.schedule``) for a lowered step late in
 training, and three curriculum keys (``env.init_joint_vel``, ``env.max_tilt_deg``,
-``gains.xd_ref_swing``). Any other override is refused with the list of valid ones. A
+``gains.xd_ref_swing``). Any other override is accepted only where it asks for the value
+the run already has (so the run's own command line with ``resume=RUN`` appended works,
+``+experiment=<arm>`` and group choices included); a real change is refused, naming each
+key with its saved and requested value and the keys that may change. A
 change is written back to the run's ``.hydra/config.yaml`` (the run's current recipe,
 so a later plain resume keeps it) and recorded in ``manifest.json`` under ``resumes``;
 ``metrics.csv`` has the learning rate of every iteration.
@@ -14,6 +17,7 @@ from __future__ import annotations
 
 import os
 
+import numpy as np
 from omegaconf import DictConfig, ListConfig, OmegaConf
 
 from tsloco.config import ConfigError, env_config
@@ -40,6 +44,62 @@ def override_keys(overrides) -> list[str]:
     return keys
 
 
+METADATA = ("experiment_name", "experiment_spaces")  # names, not what is learned
+
+
+def _leaves(node, prefix: str = "", out: dict | None = None) -> dict:
+    """``{dotted.key: value}`` of a configuration (sub)tree."""
+    out = {} if out is None else out
+    if isinstance(node, dict):
+        for k, v in node.items():
+            _leaves(v, f"{prefix}{k}.", out)
+    else:
+        out[prefix[:-1]] = node
+    return out
+
+
+def _same(a, b) -> bool:
+    """Equal values, a number and a one-element list of it included (old configs)."""
+    if a == b:
+        return True
+    try:
+        x, y = np.ravel(np.asarray(a, float)), np.ravel(np.asarray(b, float))
+    except (TypeError, ValueError):
+        return False
+    return x.shape == y.shape and bool(np.all(x == y))
+
+
+def _plain(x):
+    """Numbers as plain floats and ints (not np.float64(...)) in messages."""
+    if isinstance(x, (list, tuple)):
+        return [_plain(v) for v in x]
+    return x.item() if isinstance(x, np.generic) else x
+
+
+def touched_keys(given: DictConfig, keys, defaults: DictConfig) -> list[str]:
+    """The leaf keys the command's overrides ``keys`` set: those under an explicit key, and,
+    since a group choice or ``+experiment`` sets a whole subtree, those where ``given``
+    differs from ``defaults`` (the configuration composed without overrides)."""
+    leaves = _leaves(_py(given))
+    touched = {k for k, v in leaves.items() if not _same(v, OmegaConf.select(defaults, k))}
+    for key in keys:
+        touched |= {k for k in leaves if k == key or k.startswith(key + ".")}
+    return sorted(k for k in touched if not k.startswith(("hydra.", "resume")) and k not in METADATA)
+
+
+def conflicts(saved: DictConfig, given: DictConfig, touched) -> list[tuple]:
+    """``(key, saved value, requested value)`` for every ``touched`` key outside
+    :data:`RESUME_KEYS` whose requested value is not the run's."""
+    out = []
+    for k in touched:
+        if k in RESUME_KEYS:
+            continue
+        old, new = applied_value(saved, k), _py(OmegaConf.select(given, k))
+        if not _same(old, new):
+            out.append((k, _plain(old), _plain(new)))
+    return out
+
+
 def _py(value):
     return OmegaConf.to_container(value, resolve=True) if isinstance(value, (DictConfig, ListConfig)) else value
 
@@ -54,31 +114,43 @@ def applied_value(cfg: DictConfig, key: str):
         return _py(value)
     group, name = key.split(".", 1)
     if group == "env":
-        return getattr(env_config(cfg), name)
+        value = getattr(env_config(cfg), name, None)
+        return _py(list(value)) if isinstance(value, np.ndarray) else value
     if group == "gains":
         from tsloco.control.gains import Gains
 
-        return [float(v) for v in getattr(Gains.from_config(_py(cfg.get("gains"))), name)]
+        value = getattr(Gains.from_config(_py(cfg.get("gains"))), name, None)
+        return value if isinstance(value, str) or value is None else [float(v) for v in value]
     if key == "ppo.learning_rate_steps":
         return []
     return None
 
 
-def resumed_config(saved: DictConfig, given: DictConfig, keys) -> tuple[DictConfig, dict]:
-    """``saved`` with the values of ``keys`` taken from ``given`` (the resume command's
-    composed configuration), and the recipe keys whose value changed ({key: [old, new]}).
-    A key outside :data:`RESUME_KEYS` raises :class:`ConfigError`."""
-    bad = [k for k in keys if k not in RESUME_KEYS]
+def resumed_config(saved: DictConfig, given: DictConfig, keys, defaults: DictConfig | None = None
+                   ) -> tuple[DictConfig, dict]:
+    """``saved`` with the values of the keys in :data:`RESUME_KEYS` that the command sets
+    taken from ``given`` (the resume command's composed configuration), and the recipe keys
+    whose value changed ({key: [old, new]}). Other keys the command sets must keep the run's
+    values (:func:`conflicts`); a real change raises :class:`ConfigError` naming each.
+    ``defaults``: ``conf/train.yaml`` composed without overrides (composed here if None)."""
+    if defaults is None:
+        from tsloco.config import compose
+
+        defaults = compose("train")
+    touched = touched_keys(given, keys, defaults)
+    bad = conflicts(saved, given, touched)
     if bad:
-        raise ConfigError(f"resume keeps the run's configuration; {', '.join(bad)} cannot change on resume "
-                          f"(valid: {', '.join(RESUME_KEYS)})")
+        raise ConfigError("resume keeps the run's configuration; "
+                          + "; ".join(f"{k} cannot change on resume (saved {old!r}, requested {new!r})"
+                                      for k, old, new in bad)
+                          + f" (valid: {', '.join(RESUME_KEYS)})")
     cfg = saved.copy()
     changed = {}
-    for k in dict.fromkeys(["train.iterations", "train.save_every_min", *keys]):
+    for k in dict.fromkeys(["train.iterations", "train.save_every_min", *(k for k in touched if k in RESUME_KEYS)]):
         new = OmegaConf.select(given, k)
         old = applied_value(cfg, k) if k in RECIPE_KEYS else None
         OmegaConf.update(cfg, k, new, force_add=True)
-        if k in RECIPE_KEYS and old != _py(new):
+        if k in RECIPE_KEYS and not _same(old, _py(new)):
             changed[k] = [old, _py(new)]
     return cfg, changed
 
