@@ -61,6 +61,7 @@ from analysis.common import (SPACE_COLORS, AnalysisError, cli, find_runs, load_m
                              run_info, save_figure, space_order, write_json)
 from analysis.learning_curves import CRITERIA_COLUMNS, Criteria, first_held, stable_mask  # noqa: E402
 from analysis.samples_to_walk import read_table  # noqa: E402
+from tsloco.config import leaves  # noqa: E402
 
 BASELINE = "walk"
 DEFAULT_BASELINE = ("runs/task_fast_step_s[0-4]", "runs/joint_fast_step_s[0-4]")
@@ -115,18 +116,7 @@ def flat_config(run: str) -> dict:
     """The run's ``.hydra/config.yaml`` as ``{dotted.key: value}`` (what it learned with)."""
     from omegaconf import OmegaConf
 
-    return _flatten(OmegaConf.to_container(OmegaConf.load(os.path.join(run, ".hydra", "config.yaml")),
-                                           resolve=False))
-
-
-def _flatten(node, prefix: str = "", out: dict | None = None) -> dict:
-    out = {} if out is None else out
-    if isinstance(node, dict):
-        for k, v in node.items():
-            _flatten(v, f"{prefix}{k}.", out)
-    else:
-        out[prefix[:-1]] = node
-    return out
+    return leaves(OmegaConf.to_container(OmegaConf.load(os.path.join(run, ".hydra", "config.yaml")), resolve=False))
 
 
 def _default(key: str):
@@ -138,7 +128,7 @@ def _default(key: str):
     if not hasattr(_default, "today"):
         from omegaconf import OmegaConf
 
-        _default.today = _flatten(OmegaConf.to_container(compose("train"), resolve=False))
+        _default.today = leaves(OmegaConf.to_container(compose("train"), resolve=False))
     return _default.today.get(key)
 
 
@@ -281,8 +271,8 @@ def planned_rows(arms: pd.DataFrame) -> pd.DataFrame:
         for space in OmegaConf.load(path).get("experiment_spaces") or ():
             if (arm, space) in have:
                 continue
-            cfg = _flatten(OmegaConf.to_container(compose("train", [f"action={space}", f"+experiment={arm}"])))
-            base = _flatten(OmegaConf.to_container(compose("train", [f"action={base_space(space)}",
+            cfg = leaves(OmegaConf.to_container(compose("train", [f"action={space}", f"+experiment={arm}"])))
+            base = leaves(OmegaConf.to_container(compose("train", [f"action={base_space(space)}",
                                                                      f"+experiment={BASELINE}"])))
             rows.append({"arm": arm, "space": space, "seeds": 0, "statuses": "not started",
                          "differs": ", ".join(f"`{k}` {b} → {v}" for k, (b, v) in differs(cfg, base).items()),

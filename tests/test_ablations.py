@@ -14,7 +14,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
 from analysis import ablations  # noqa: E402
-from tsloco.config import compose, validate  # noqa: E402
+from tsloco.config import compose, leaves, validate  # noqa: E402
 
 ARMS = {  # arm: (what it changes from +experiment=walk, for both spaces unless the value says so)
     "ablate_orient_ref": {"gains.orient_target": ("neutral", "reference")},
@@ -31,7 +31,7 @@ ARMS = {  # arm: (what it changes from +experiment=walk, for both spaces unless 
 
 
 def _flat(cfg):
-    return ablations._flatten(OmegaConf.to_container(cfg, resolve=False))
+    return leaves(OmegaConf.to_container(cfg, resolve=False))
 
 
 @pytest.mark.parametrize("space", ["task", "joint"])

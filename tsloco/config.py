@@ -66,6 +66,18 @@ def compose_error(exc: Exception) -> str:
     return str(exc)
 
 
+def leaves(node, prefix: str = "", out: dict | None = None) -> dict:
+    """``{dotted.key: value}`` of a configuration (sub)tree given as plain containers
+    (``OmegaConf.to_container``): the form in which two configurations are compared key by key."""
+    out = {} if out is None else out
+    if isinstance(node, dict):
+        for k, v in node.items():
+            leaves(v, f"{prefix}{k}.", out)
+    else:
+        out[prefix[:-1]] = node
+    return out
+
+
 def _plain(node):
     return OmegaConf.to_container(node, resolve=True) if isinstance(node, DictConfig) else node
 

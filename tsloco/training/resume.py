@@ -21,6 +21,7 @@ import numpy as np
 from omegaconf import DictConfig, ListConfig, OmegaConf
 
 from tsloco.config import ConfigError, env_config
+from tsloco.config import leaves as config_leaves
 
 RESUME_KEYS = ("train.iterations", "train.save_every_min", "train.save_interval", "train.torch_threads",
                "train.update_threads",
@@ -47,17 +48,6 @@ def override_keys(overrides) -> list[str]:
 METADATA = ("experiment_name", "experiment_spaces")  # names, not what is learned
 
 
-def _leaves(node, prefix: str = "", out: dict | None = None) -> dict:
-    """``{dotted.key: value}`` of a configuration (sub)tree."""
-    out = {} if out is None else out
-    if isinstance(node, dict):
-        for k, v in node.items():
-            _leaves(v, f"{prefix}{k}.", out)
-    else:
-        out[prefix[:-1]] = node
-    return out
-
-
 def _same(a, b) -> bool:
     """Equal values, a number and a one-element list of it included (old configs)."""
     if a == b:
@@ -80,7 +70,7 @@ def touched_keys(given: DictConfig, keys, defaults: DictConfig) -> list[str]:
     """The leaf keys the command's overrides ``keys`` set: those under an explicit key, and,
     since a group choice or ``+experiment`` sets a whole subtree, those where ``given``
     differs from ``defaults`` (the configuration composed without overrides)."""
-    leaves = _leaves(_py(given))
+    leaves = config_leaves(_py(given))
     touched = {k for k, v in leaves.items() if not _same(v, OmegaConf.select(defaults, k))}
     for key in keys:
         touched |= {k for k in leaves if k == key or k.startswith(key + ".")}
