@@ -1,0 +1,3 @@
+- +experiment=ablate_logstd-2.0
+- action=task
+- seed=0

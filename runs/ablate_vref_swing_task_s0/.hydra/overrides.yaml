@@ -1,0 +1,3 @@
+- +experiment=ablate_vref_swing
+- action=task
+- seed=0
