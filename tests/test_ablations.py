@@ -165,6 +165,11 @@ def test_an_arm_command_line_composes_with_cfg_job(tmp_path):
     cfg = OmegaConf.create(r.stdout)
     assert cfg.gains.orient_target == "reference" and cfg.experiment_name == "ablate_orient_ref" and cfg.seed == 1
     assert not os.path.exists(tmp_path / "outputs")
+    run = os.path.join(ROOT, "runs", "ablate_vref_swing_task_s0")  # the run's own command line, resume= appended
+    r = subprocess.run([sys.executable, "-m", "tsloco.train", f"resume={run}", "+experiment=ablate_vref_swing",
+                        "action=task", "seed=0", "--cfg", "job"], cwd=tmp_path, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert OmegaConf.create(r.stdout).gains.xd_ref_swing == 1.0
     bad = subprocess.run([sys.executable, "-m", "tsloco.train", "+experiment=ablate_nope", "--cfg", "job"],
                          cwd=tmp_path, capture_output=True, text=True)
     assert bad.returncode != 0 and "ablate_orient_ref" in bad.stderr  # the valid arms are listed

@@ -47,7 +47,8 @@ def rewrite_argv(argv: list[str]) -> list[str]:
             run_dir, _ = resolve(resume[0])
         except CheckpointError as exc:
             raise SystemExit(f"error: resume: {exc}") from None
-        out += [f"hydra.run.dir={run_dir}", "hydra.output_subdir=.hydra_resume"]
+        at = next(i for i, a in enumerate(out) if a.startswith("resume=")) + 1  # beside it: before any flag
+        out[at:at] = [f"hydra.run.dir={run_dir}", "hydra.output_subdir=.hydra_resume"]
     return out
 
 
