@@ -61,12 +61,12 @@ from analysis.common import (SPACE_COLORS, AnalysisError, cli, find_runs, load_m
                              run_info, save_figure, space_order, write_json)
 from analysis.learning_curves import CRITERIA_COLUMNS, Criteria, first_held, stable_mask  # noqa: E402
 from analysis.samples_to_walk import read_table  # noqa: E402
-from tsloco.config import leaves  # noqa: E402
+from tsloco.config import EXPERIMENT_KEYS, leaves  # noqa: E402
 
 BASELINE = "walk"
 DEFAULT_BASELINE = ("runs/task_fast_step_s[0-4]", "runs/joint_fast_step_s[0-4]")
 # keys that do not change what is learned: left out of an arm's difference from the baseline
-IGNORED = ("seed", "resume", "experiment_name", "experiment_spaces", "train.", "log.", "env.workers", "hydra")
+IGNORED = ("seed", "resume", *EXPERIMENT_KEYS, "train.", "log.", "env.workers", "hydra")
 CHECKPOINTS_M = (0.5, 1, 2, 3)  # mean episode length at these samples (M, ± 0.1 M): the early signal
 
 

@@ -82,6 +82,9 @@ def _plain(node):
     return OmegaConf.to_container(node, resolve=True) if isinstance(node, DictConfig) else node
 
 
+# Keys that name a run's experiment (conf/experiment) and do not change what it learns
+EXPERIMENT_KEYS = ("experiment_name", "experiment_spaces")
+
 # What a key missing from a saved run's config meant when that run was trained, where it is
 # not today's default (every other missing key means the value conf/ gives it now).
 LEGACY_DEFAULTS = {"env.init_joint_vel": "zero"}  # runs saved before the option: joints at rest

@@ -71,6 +71,17 @@ def observation_layout() -> list[dict]:
     return out
 
 
+def _residual_text(action: str, frame: str, orient_target: str) -> str:
+    """How the residual becomes controller targets, for the sidecar (one sentence per action space)."""
+    theta_ref = "q_ref(phase, v_cmd)[hip yaw, foot]" if orient_target == "reference" else "orient_neutral"
+    return {"task": f"feet: x_target = x_ref(phase, v_cmd) + residual[0:6] ({frame} frame, relative to the pelvis); "
+                    f"hip yaw / foot pitch: theta_target = {theta_ref} + residual[6:10]",
+            "joint": "q_target = q_ref(phase, v_cmd) + residual (motor order)",
+            "task_ik": f"q_target = q_ref(phase, v_cmd) + J(q)^+ residual[0:6] on hip roll, hip pitch, knee "
+                       f"(differential IK, {frame} frame) and q_ref + residual[6:10] on hip yaw, foot, into the "
+                       "joint PD"}[action]
+
+
 def sidecar(run: Run, files: dict) -> dict:
     """The ``policy.json`` content for an opened checkpoint (:func:`tsloco.runs.open_run`)."""
     import numpy as np
@@ -98,15 +109,8 @@ def sidecar(run: Run, files: dict) -> dict:
         "output": {"name": "actions", "shape": [None, ACT_DIM], "dtype": "float32", "range": [-1.0, 1.0],
                    "order": list(action_names(action)), "units": units,
                    "scale": [float(v) for v in np.asarray(env_cfg.action_scale)],
-                   "residual": "residual = scale * action" + (
-                       f"; feet: x_target = x_ref(phase, v_cmd) + residual[0:6] ({env_cfg.task_frame} frame, "
-                       "relative to the pelvis); hip yaw / foot pitch: theta_target = "
-                       + ("q_ref(phase, v_cmd)[hip yaw, foot]" if cfg.gains.get("orient_target", "neutral")
-                          == "reference" else "orient_neutral") + " + residual[6:10]"
-                       if action == "task" else "; q_target = q_ref(phase, v_cmd) + residual (motor order)"
-                       if action == "joint" else "; q_target = q_ref(phase, v_cmd) + J(q)^+ residual[0:6] on hip roll, "
-                       "hip pitch, knee (differential IK, the task-space frame) and q_ref + residual[6:10] on hip yaw, "
-                       "foot, into the joint PD"),
+                   "residual": "residual = scale * action; " + _residual_text(action, env_cfg.task_frame,
+                                                                              cfg.gains.get("orient_target", "neutral")),
                    "deterministic": "tanh of the actor's mean; training noise log_std below is not applied",
                    "log_std": float(cfg.action.log_std)},
         "action_space": action,

@@ -20,7 +20,7 @@ import os
 import numpy as np
 from omegaconf import DictConfig, ListConfig, OmegaConf
 
-from tsloco.config import ConfigError, env_config
+from tsloco.config import EXPERIMENT_KEYS, ConfigError, env_config
 from tsloco.config import leaves as config_leaves
 
 RESUME_KEYS = ("train.iterations", "train.save_every_min", "train.save_interval", "train.torch_threads",
@@ -45,7 +45,6 @@ def override_keys(overrides) -> list[str]:
     return keys
 
 
-METADATA = ("experiment_name", "experiment_spaces")  # names, not what is learned
 
 
 def _same(a, b) -> bool:
@@ -74,7 +73,7 @@ def touched_keys(given: DictConfig, keys, defaults: DictConfig) -> list[str]:
     touched = {k for k, v in leaves.items() if not _same(v, OmegaConf.select(defaults, k))}
     for key in keys:
         touched |= {k for k in leaves if k == key or k.startswith(key + ".")}
-    return sorted(k for k in touched if not k.startswith(("hydra.", "resume")) and k not in METADATA)
+    return sorted(k for k in touched if not k.startswith(("hydra.", "resume")) and k not in EXPERIMENT_KEYS)
 
 
 def conflicts(saved: DictConfig, given: DictConfig, touched) -> list[tuple]:
