@@ -218,7 +218,7 @@ def speed_sweep(pol: dict, speeds, seconds: float, episodes: int, seed: int, out
     it = None
     if pol["run"]:
         it = pol["iteration"]
-        from tsloco.policies import output_dir
+        from tsloco.runs import output_dir
 
         target = os.path.join(output_dir(pol["run"]), "eval", f"{tag}_it{it}")
     else:

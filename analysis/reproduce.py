@@ -139,7 +139,7 @@ def parse_args(argv=None):
         if getattr(a, k) is None:
             setattr(a, k, v)
     if not a.runs and not a.quick:
-        from tsloco.policies import PREFIX, available
+        from tsloco.runs import PREFIX, available_policies as available
 
         shipped = [f"{PREFIX}{n}" for n in SPACES if n in available()]
         if len(shipped) < len(SPACES):

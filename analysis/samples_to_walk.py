@@ -1,5 +1,5 @@
 """Samples to walk per action space over seeds (Duan et al., ICRA 2021, Experiment 1, with
-issue 13's walking bar as the measure in place of a training-metric criterion).
+the walking bar as the measure in place of a training-metric criterion).
 
 Reads each run's walking-bar table, ``<run>/walking_bar.csv`` (or ``<tables>/<run name>.csv``
 as ``analysis/walking_bar.py --out <tables>`` writes it), and groups the runs by action

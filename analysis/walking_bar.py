@@ -1,4 +1,4 @@
-"""Samples to walk: the walking bar over a training run's checkpoints (issue 13's measure).
+"""Samples to walk: the walking bar over a training run's checkpoints (the project's measure of walking).
 
 For every ``checkpoints/model_<it>.pt`` of each run (every ``--every`` iterations, from
 ``--start``) and its ``latest.pt``, the evaluation of the walking bar

@@ -1,5 +1,5 @@
 # python -m tsloco.eval [overrides]: evaluation rollouts -> rollouts.parquet, rollout.rrd, eval.yaml
-# (README "Evaluation"). Composes conf/train.yaml: its groups (action, gains, reward,
+# (docs/evaluation.md). Composes conf/train.yaml: its groups (action, gains, reward,
 # reference, ppo, sim) and env node are what policy=zero uses without a checkpoint; with
 # checkpoint=<run> the run's own .hydra/config.yaml replaces them, except sim, seed and workers.
 defaults:
@@ -23,9 +23,37 @@ workers: 1          # threads stepping the simulations (one per episode); null =
 log:
   rerun: true       # write rollout.rrd
   rerun_hz: 200     # 3D frames per second in rollout.rrd (2000 = every 2 kHz tick)
+  rerun_layout: plots  # each episode's tab: plots (the 3D scene beside its time series) | 3d (the scene alone)
   progress: true    # tqdm bar over the policy steps
 
 hydra:
+  help:  # python -m tsloco.eval --help
+    app_name: tsloco.eval
+    template: |
+      python -m tsloco.eval [KEY=VALUE ...]: evaluation rollouts of a trained policy (or of the
+      controller alone, policy=zero) at the commanded speeds. Writes rollouts.parquet, rollout.rrd
+      (rerun) and eval.yaml (options, a summary per episode, the walking bar) into
+      <run>/eval/<tag>/, and prints the walking bar. With a checkpoint, the run's own
+      configuration is used; sim, seed and workers come from here.
+
+      Config groups (GROUP=CHOICE; without a checkpoint they configure policy=zero):
+      $APP_CONFIG_GROUPS
+      Common keys:
+        checkpoint=RUN          a run directory, a .pt, or pretrained:task / pretrained:joint
+        policy=checkpoint|zero  zero: every residual 0
+        speeds=[0.5,1.0]        commanded forward speeds (m/s)
+        seconds=5.0             per episode (ends earlier at a fall)
+        episodes=1              per speed
+        rate=policy|control     one row per 40 Hz policy step or per 2 kHz tick
+        sim=floor|hung|held     the simulator variant
+        log.rerun=true          write rollout.rrd
+        log.rerun_layout=3d     the 3D scene alone in each episode's tab (default: beside its plots)
+
+      Examples:
+        python -m tsloco.eval checkpoint=pretrained:task 'speeds=[0.0,0.5,1.0,1.5,2.0]' seconds=10 episodes=4
+        python -m tsloco.eval policy=zero 'speeds=[0.5]' seconds=2
+
+      --cfg job prints the composed configuration; --hydra-help lists Hydra's own flags.
   run:
     dir: outputs/eval/${now:%Y-%m-%d_%H-%M-%S}_${policy}_${sim.name}
   job:

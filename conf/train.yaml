@@ -24,7 +24,7 @@ env:
   init_base_vel_std: [0.1, 0.05, 0.05, 0.1, 0.1, 0.1]  # disturbance on the reference base velocity (vx vy vz wx wy wz)
 
 train:
-  iterations: 3        # a short default; the paper's curves need ~10^4 iterations (see README)
+  iterations: 3        # a short default; the paper's curves need ~10^4 iterations (docs/training.md, "Scale")
   save_interval: 50    # checkpoint every this many iterations ...
   save_every_min: 10   # ... and at least every this many minutes (0 = off); SIGINT/SIGTERM save too
   device: cpu
@@ -39,6 +39,31 @@ log:
   rerun_hz: 200            # 3D frames per second of those episodes
 
 hydra:
+  help:  # python -m tsloco.train --help
+    app_name: tsloco.train
+    template: |
+      python -m tsloco.train [KEY=VALUE ...]: train a PPO policy (rsl-rl) for Cassie with task-space
+      or joint-space residual actions (Duan et al., ICRA 2021). Writes a run directory,
+      outputs/runs/<date>_<action>_s<seed>/: checkpoints/, metrics.csv, train.rrd, manifest.json,
+      .hydra/config.yaml. The configuration is checked before anything is written.
+
+      Config groups (GROUP=CHOICE; +experiment=NAME adds a named recipe):
+      $APP_CONFIG_GROUPS
+      Common keys:
+        action=task|joint|task_ik     action space (task: foot setpoints + inverse dynamics)
+        seed=0                        one seed; seed=0..4 runs seeds 0-4 as a multirun
+        train.iterations=3            PPO iterations (5000 samples each; 1600 = 8 M samples)
+        train.save_interval=50        a checkpoint every this many iterations
+        env.workers=null              threads stepping the simulations (null = all cores)
+        env.num_envs=32               parallel simulations
+        resume=RUN                    continue RUN (a run directory or .pt) for train.iterations more
+        hydra/launcher=local|slurm    where a multirun's jobs run (joblib here, SLURM on a cluster)
+
+      Examples:
+        python -m tsloco.train +experiment=walk action=task seed=0..4
+        python -m tsloco.train resume=runs/task_fast_step_s0 train.iterations=100
+
+      --cfg job prints the composed configuration; --hydra-help lists Hydra's own flags.
   run:
     dir: outputs/runs/${now:%Y-%m-%d_%H-%M-%S}_${action.name}_s${seed}
   sweep:

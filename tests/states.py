@@ -1,4 +1,4 @@
-"""Random loop-consistent Cassie states for the tests (README, "Robot model for control").
+"""Random loop-consistent Cassie states for the tests (docs/model-and-control.md, "Robot model for control").
 
 :func:`random_state` draws a state around the ``home`` pose that satisfies the four
 loop closures exactly, in position (Newton on the loop residual) and in velocity

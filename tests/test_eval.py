@@ -2,6 +2,7 @@
 meaning against the environment's own observations, checkpoints and their errors."""
 
 import os
+import re
 import pathlib
 import subprocess
 import sys
@@ -167,6 +168,16 @@ def test_missing_or_invalid_checkpoints_give_clear_errors(tmp_path, joint_run):
         run_eval()
     with pytest.raises(EvalError, match="rate must be"):
         run_eval(policy="zero", rate="sometimes")
+    from tsloco.eval.__main__ import rewrite_argv  # the command line's check, before any directory
+
+    for args, message in ((["policy=zero", "seconds=abc"], "seconds must be a number, got 'abc'"),
+                          (["policy=zero", "episodes=1.5"], "episodes must be an integer, got 1.5"),
+                          (["policy=zero", "log.rerun_layout=wide"],
+                           "log.rerun_layout must be one of plots, 3d, got 'wide'")):
+        with pytest.raises(SystemExit, match=re.escape(message)):
+            rewrite_argv(args)
+    assert rewrite_argv(["policy=zero", "--cfg", "job"])[0].startswith("hydra.run.dir=")  # before the flags
+    assert rewrite_argv(["--help"]) == ["--help"]  # help checks nothing
     r = _run("tsloco.eval", [f"checkpoint={tmp_path / 'nope'}", f"hydra.run.dir={tmp_path / 'out'}"], tmp_path,
              check=False)
     assert r.returncode != 0 and "does not exist" in r.stderr and "Traceback" not in r.stderr

@@ -90,7 +90,7 @@ def test_sidecar_describes_the_interface(run_dir, tmp_path):
     assert doc["input"]["normalization"] == "inside the network" and doc["files"]["onnx"] is None
 
 
-def test_export_errors_are_clear(tmp_path):
+def test_export_errors_are_clear(tmp_path, capsys):
     from tsloco.export import main
 
     with pytest.raises(SystemExit, match="does not exist"):
@@ -98,5 +98,9 @@ def test_export_errors_are_clear(tmp_path):
     (tmp_path / "x.pt").write_text("text")
     with pytest.raises(SystemExit, match="is not a checkpoint"):
         main([f"checkpoint={tmp_path / 'x.pt'}"])
-    with pytest.raises(SystemExit, match="unknown argument"):
+    with pytest.raises(SystemExit):
         main(["ckpt=1"])
+    assert "unknown argument 'ckpt=1'" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as exc:
+        main(["--help"])
+    assert exc.value.code == 0 and "checkpoint=" in capsys.readouterr().out

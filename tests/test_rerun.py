@@ -57,7 +57,7 @@ def read_blueprint(path):
                for e, v in comp.items() if "SeriesLines:visible_series" in v}
     return {"views": views, "tabs": [label.get(k) for k in root["ContainerBlueprint:contents"]],
             "active_tab": label.get(one(root.get("ContainerBlueprint:active_tab"))),
-            "timeline": one(comp["/time_panel"]["TimePanelBlueprint:timeline"]), "visible_series": visible}
+            "timeline": one(comp.get("/time_panel", {}).get("TimePanelBlueprint:timeline")), "visible_series": visible}
 
 
 def column(batches, name):
@@ -193,3 +193,34 @@ def _check_train_blueprint(path, rollouts):
     names = [b.column("SeriesLines:names").to_pylist()[0] for b in batches if "SeriesLines:names" in b.schema.names][0]
     shown = [n for n, v in zip(names, bp["visible_series"]["metrics/step_reward"]) if v]
     assert shown == [f"r_{t}" for t in TERMS]
+
+
+def _blueprint_values(path, component: str) -> list:
+    """Every value of a blueprint ``component`` (e.g. ``EyeControls3D:tracking_entity``) in an .rrd."""
+    from rerun.chunk import RrdReader
+
+    reader = RrdReader(str(path))
+    out = []
+    for b in reader.blueprints():
+        for c in reader.stream(store=b).to_chunks():
+            rb = c.to_record_batch()
+            for n in rb.schema.names:
+                if n.endswith(component):
+                    out += [v for row in rb.column(n).to_pylist() if row for v in row]
+    return out
+
+
+def test_the_3d_eye_follows_the_pelvis_and_the_3d_layout_shows_the_scene_alone(zero_eval, tmp_path):
+    from tsloco.eval import run_eval
+
+    df, out = zero_eval
+    rrd = os.path.join(out, "rollout.rrd")
+    tracked = _blueprint_values(rrd, "EyeControls3D:tracking_entity")
+    pelvis = "/episodes/00_v0.50/world/robot/cassie-pelvis"
+    assert tracked and {"/" + t.lstrip("/") for t in tracked} == {pelvis}
+    assert pelvis in read_rrd(rrd)  # an entity the recording has: the eye follows something real
+    assert {v[0] for v in read_blueprint(rrd)["views"]} == {"3D", "TimeSeries"}
+    _, out3d = run_eval(policy="zero", speeds=[0.5, 1.0], seconds=0.25, out_dir=str(tmp_path / "ev3d"),
+                        overrides=[f"reference={REF}", "log.rerun_hz=40", "log.rerun_layout=3d"])
+    bp = read_blueprint(os.path.join(out3d, "rollout.rrd"))
+    assert [v[0] for v in bp["views"]] == ["3D", "3D"] and len(bp["tabs"]) == 2

@@ -54,7 +54,7 @@ def test_same_seed_gives_identical_first_iteration(tmp_path):
 
 
 @pytest.mark.parametrize("args, message", [
-    (["action=torque"], "unknown action 'torque'; valid choices: joint, task"),
+    (["action=torque"], "unknown action 'torque'; valid choices: joint, task, task_ik"),
     (["env.num_envs=0"], "env.num_envs must be >= 1"),
     (["gains.kp_swing=[1,2]"], "kp_swing must have 3 entries"),
     (["ppo.schedule=sometimes"], "ppo.schedule must be fixed or adaptive"),
@@ -64,6 +64,7 @@ def test_same_seed_gives_identical_first_iteration(tmp_path):
     (["env.max_tilt_deg=0"], "env.max_tilt_deg must be in (0, 180] or null"),
     (["ppo.learning_rate_steps=[[100,1e-3],[50,1e-4]]"], "ppo.learning_rate_steps must be [[samples, rate], ...]"),
     (["env.init_joint_vel=random"], "unknown env.init_joint_vel 'random'; valid: reference, zero"),
+    (["env.num_envs=abc"], "env.num_envs must be an integer, got 'abc'"),
 ])
 def test_bad_configuration_fails_before_any_run_directory(tmp_path, args, message):
     r = _train([*TINY, *args, f"hydra.run.dir={tmp_path / 'run'}"], tmp_path, check=False)
@@ -71,6 +72,61 @@ def test_bad_configuration_fails_before_any_run_directory(tmp_path, args, messag
     assert message in r.stderr + r.stdout
     assert "Traceback" not in r.stderr
     assert not (tmp_path / "run").exists() and not (tmp_path / "outputs").exists()
+
+
+@pytest.mark.parametrize("override, message", [
+    ("env.num_envs=abc", "env.num_envs must be an integer, got 'abc'"),
+    ("env.num_envs=3.5", "env.num_envs must be an integer, got 3.5"),
+    ("train.iterations=1.5", "train.iterations must be an integer, got 1.5"),
+    ("ppo.epochs=abc", "ppo.epochs must be an integer, got 'abc'"),
+    ("env.max_tilt_deg=abc", "env.max_tilt_deg must be a number or null, got 'abc'"),
+    ("env.workers=two", "env.workers must be an integer or null, got 'two'"),
+    ("reward.scales.base_xvel=abc", "reward.scales.base_xvel must be a number, got 'abc'"),
+    ("log.rerun=3", "log.rerun must be true or false, got 3"),
+    ("env.speed_range=1", "env.speed_range must be a list of numbers, got 1"),
+    ("gains.kp_swing=abc", "gains.kp_swing must be a number or a list of numbers, got 'abc'"),
+    ("gains.kp_swing=[1,2]", "gains.kp_swing must have 3 entries, got 2: [1.0, 2.0]"),  # plain numbers
+    ("gains.kp_swing=[-1,2,3]", "gains.kp_swing must be finite and non-negative, got [-1.0, 2.0, 3.0]"),
+])
+def test_a_bad_value_names_its_key_in_plain_numbers(override, message):
+    """What the command line answers before anything is written (``validate_overrides``)."""
+    from tsloco.train import validate_overrides
+
+    with pytest.raises(SystemExit) as exc:
+        validate_overrides([override])
+    assert message in str(exc.value) and "np." not in str(exc.value)
+
+
+def test_values_of_their_kind_pass():
+    from tsloco.train import validate_overrides
+
+    validate_overrides(["env.max_tilt_deg=30", "env.max_tilt_deg=null", "env.workers=null", "action.scale=0.5",
+                        "action.scale=[1,1,1,1,1,1,1,1,1,2]", "gains.xd_ref_swing=1", "log.rerun_hz=100.5",
+                        "+experiment=walk"])
+
+
+def test_sweep_values_as_hydra_reads_them():
+    from tsloco.train import _sweep_values
+
+    assert _sweep_values("range(5)") == ["0", "1", "2", "3", "4"]
+    assert _sweep_values("range(2,5)") == ["2", "3", "4"]
+    assert _sweep_values("range(0, 10, 5)") == ["0", "5"]
+    assert _sweep_values("task,joint") == ["task", "joint"]
+    assert _sweep_values("[0.5,1.0]") == ["[0.5,1.0]"]
+
+
+def test_a_two_seed_sweep_through_submitit_runs_as_on_a_cluster(tmp_path):
+    """``hydra/launcher=submitit_local``: submitit's machinery (pickled jobs, subprocesses,
+    its own working directory) that ``hydra/launcher=slurm`` uses on a cluster."""
+    sweep = tmp_path / "sweep"
+    _train(["hydra/launcher=submitit_local", *TINY, "seed=0..1", f"hydra.sweep.dir={sweep}",
+            "hydra.launcher.timeout_min=20"], tmp_path, timeout=1200)
+    runs = sorted(p for p in os.listdir(sweep) if (sweep / p).is_dir() and not p.startswith("."))
+    assert runs == ["0_task_s0", "1_task_s1"]
+    for r in runs:
+        assert len(_rows(sweep / r)) == 1
+        assert os.path.isfile(sweep / r / "checkpoints" / "latest.pt")
+    assert (sweep / ".submitit").is_dir()  # the jobs went through submitit
 
 
 def test_resume_continues_the_iteration_count(tmp_path):

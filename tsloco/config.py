@@ -13,6 +13,7 @@ fast with a clear message.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -54,6 +55,24 @@ def compose(config_name: str = "train", overrides=()) -> DictConfig:
             hydra.initialize(running)
 
 
+# Hydra's command-line flags that take a value (``--cfg job``, ``-cn train``, ...)
+HYDRA_FLAGS_WITH_VALUE = {"--cfg", "-c", "--package", "-p", "--config-path", "-cp", "--config-name", "-cn",
+                     "--config-dir", "-cd", "--experimental-rerun"}
+
+
+def overrides_only(argv: list[str]) -> list[str]:
+    """The ``key=value`` overrides of ``argv``: flags and the values of flags dropped."""
+    out, skip = [], False
+    for a in argv:
+        if skip:
+            skip = False
+        elif a.startswith("-"):
+            skip = a in HYDRA_FLAGS_WITH_VALUE
+        else:
+            out.append(a)
+    return out
+
+
 def compose_error(exc: Exception) -> str:
     """One line for an error of :func:`compose`; an unknown group choice lists the valid ones."""
     from hydra.errors import MissingConfigException
@@ -88,6 +107,89 @@ EXPERIMENT_KEYS = ("experiment_name", "experiment_spaces")
 # What a key missing from a saved run's config meant when that run was trained, where it is
 # not today's default (every other missing key means the value conf/ gives it now).
 LEGACY_DEFAULTS = {"env.init_joint_vel": "zero"}  # runs saved before the option: joints at rest
+
+
+# --- value kinds: a bad value names its key -------------------------------------------------
+# Keys whose values must be integers (or integer lists), and the kinds of keys whose conf/
+# default is null. Every other key takes the kind of its default in conf/ (a boolean, a number
+# or a list of numbers); strings are checked where they are used (they list the valid choices).
+INTEGER_KEYS = frozenset({
+    "seed", "env.num_envs", "env.workers", "env.episode_steps", "train.iterations", "train.save_interval",
+    "train.torch_threads", "train.update_threads", "ppo.samples_per_iteration",
+    "ppo.minibatch_size", "ppo.epochs", "ppo.hidden_dims", "log.rerun_rollout_every", "episodes", "workers",
+})
+NULL_DEFAULT_KINDS = {  # key: kind, for keys whose default is null (null stays valid for them)
+    "env.workers": "integer", "env.max_tilt_deg": "number", "train.update_threads": "integer",
+    "reference.robot_mass": "number", "sim.weld_height": "number", "phase": "number",
+}
+NULLABLE_KEYS = frozenset(NULL_DEFAULT_KINDS) | {"workers"}
+SCALAR_OR_LIST = ("gains.", "action.scale")  # a number here means the same number on every entry
+_KIND_TEXT = {"integer": "an integer", "number": "a number", "boolean": "true or false",
+              "numbers": "a list of numbers", "integers": "a list of integers"}
+
+
+def plain(value):
+    """``value`` with numpy scalars and arrays as Python numbers and lists: how messages show them."""
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, (list, tuple)):
+        return type(value)(plain(v) for v in value)
+    return value
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+@functools.lru_cache(maxsize=1)
+def _default_kinds() -> dict:
+    """{dotted key: kind} of every numeric or boolean key of conf/ (``eval.yaml`` includes ``train.yaml``)."""
+    kinds = {}
+    for key, default in leaves(OmegaConf.to_container(compose("eval"), resolve=False)).items():
+        integer = key in INTEGER_KEYS
+        if isinstance(default, bool):
+            kinds[key] = "boolean"
+        elif _is_number(default):
+            kinds[key] = "integer" if integer else "number"
+        elif isinstance(default, list) and default and all(_is_number(x) for x in default):
+            kinds[key] = "integers" if integer else "numbers"
+    kinds.update(NULL_DEFAULT_KINDS)
+    return kinds
+
+
+def kind_error(key: str, value, kind: str) -> str | None:
+    """The message for ``value`` at ``key`` if it is not of ``kind``; None when it is."""
+    if value is None and key in NULLABLE_KEYS:
+        return None
+    if key.startswith(SCALAR_OR_LIST) and kind in ("number", "numbers"):
+        kind = "numbers"
+    ok = {"integer": lambda v: isinstance(v, int) and not isinstance(v, bool),
+          "number": _is_number,
+          "boolean": lambda v: isinstance(v, bool),
+          "numbers": lambda v: isinstance(v, list) and all(_is_number(x) for x in v)
+          or (key.startswith(SCALAR_OR_LIST) and _is_number(v)),
+          "integers": lambda v: isinstance(v, list) and all(isinstance(x, int) and not isinstance(x, bool)
+                                                           for x in v)}[kind]
+    if ok(value):
+        return None
+    text = _KIND_TEXT[kind] + (" or null" if key in NULLABLE_KEYS else "")
+    if kind == "numbers" and key.startswith(SCALAR_OR_LIST):
+        text = "a number or a list of numbers"
+    return f"{key} must be {text}, got {plain(value)!r}"
+
+
+def check_kinds(cfg) -> None:
+    """:class:`ConfigError` naming the first key whose value is not of its kind
+    (``env.num_envs=abc``: "env.num_envs must be an integer, got 'abc'")."""
+    kinds = _default_kinds()
+    values = leaves(OmegaConf.to_container(cfg, resolve=True) if isinstance(cfg, DictConfig) else dict(cfg))
+    for key, value in values.items():
+        kind = kinds.get(key)
+        msg = kind and kind_error(key, value, kind)
+        if msg:
+            raise ConfigError(msg)
 
 
 def env_config(cfg) -> EnvConfig:
@@ -187,6 +289,7 @@ class Parts:
 def build(cfg, reference: bool = True, table=None) -> Parts:
     """The parts of ``cfg``, every value checked (:class:`ConfigError` names the key).
     ``reference``: load the reference library (``table``: one the caller already has)."""
+    check_kinds(cfg)
     try:
         if cfg.action.name not in ACTIONS:
             raise ConfigError(f"action.name must be one of {', '.join(ACTIONS)}")

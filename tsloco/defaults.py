@@ -3,7 +3,7 @@
 The typed configuration parts take their defaults from the same YAML files Hydra
 composes, so ``Gains()`` is ``conf/gains/paper.yaml``, ``RewardConfig()`` is
 ``conf/reward/paper.yaml`` and ``EnvConfig()`` the ``env`` node of ``conf/train.yaml``
-(README, "Architecture": the paper section → module table). Each file is parsed once
+(README, "Architecture": the paper section → module table; docs/development.md, "Module map"). Each file is parsed once
 per process; every call returns a fresh copy.
 """
 

@@ -1,6 +1,6 @@
 """``python -m tsloco.export checkpoint=<run dir or .pt> [out=<dir>]``: a trained policy for deployment.
 
-README, "Evaluation, rerun recordings and policy export". Writes, by default into
+docs/evaluation.md, "Export". Writes, by default into
 ``<run>/export/it<iteration>/``:
 
 * ``policy.pt`` — TorchScript of the actor (rsl-rl's ``as_jit``: observation
@@ -89,7 +89,7 @@ def sidecar(run: Run, files: dict) -> dict:
     from tsloco.config import env_config, reference_table
     from tsloco.eval.rollout import action_names
     from tsloco.sim.batch import FOOT_ACTIONS
-    from tsloco.training.run_files import git_sha
+    from tsloco.provenance import git_sha
 
     cfg = run.config
     env_cfg = env_config(cfg)
@@ -130,7 +130,7 @@ def sidecar(run: Run, files: dict) -> dict:
 
 def export(checkpoint: str, out_dir: str | None = None, onnx: bool = True) -> dict:
     """Export ``checkpoint``; returns the sidecar dict (also written as policy.json)."""
-    from tsloco.policies import output_dir
+    from tsloco.runs import output_dir
 
     run = open_run(checkpoint)
     actor = run.actor()
@@ -162,15 +162,24 @@ def export(checkpoint: str, out_dir: str | None = None, onnx: bool = True) -> di
 
 
 def main(argv: list[str] | None = None) -> None:
+    import argparse
+
+    ap = argparse.ArgumentParser(
+        prog="python -m tsloco.export",
+        description="A trained policy for deployment: TorchScript (policy.pt), ONNX (policy.onnx) and "
+                    "policy.json (observation layout, action order and units, rates, gains, actuator, "
+                    "reference library hash), by default in <run>/export/it<iteration>/.",
+        epilog="example: python -m tsloco.export checkpoint=pretrained:task out=/tmp/task_policy")
+    ap.add_argument("options", nargs="*", metavar="KEY=VALUE",
+                    help="checkpoint=<run dir, .pt or pretrained:NAME> (required), out=<dir>, onnx=true|false")
     args = {}
-    for a in sys.argv[1:] if argv is None else argv:
+    for a in ap.parse_args(sys.argv[1:] if argv is None else argv).options:
         if "=" not in a or a.split("=", 1)[0] not in ("checkpoint", "out", "onnx"):
-            raise SystemExit(f"error: unknown argument {a!r}; usage: python -m tsloco.export "
-                             "checkpoint=<run dir or .pt> [out=<dir>] [onnx=false]")
+            ap.error(f"unknown argument {a!r}; give checkpoint=<run dir or .pt> [out=<dir>] [onnx=false]")
         k, v = a.split("=", 1)
         args[k] = v
     if not args.get("checkpoint"):
-        raise SystemExit("error: give checkpoint=<run dir or .pt>")
+        ap.error("give checkpoint=<run dir or .pt>")
     try:
         doc = export(args["checkpoint"], args.get("out"), args.get("onnx", "true").lower() not in ("false", "0", "no"))
     except CheckpointError as exc:

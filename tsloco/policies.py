@@ -8,7 +8,8 @@ directory (eval, export, the analysis scripts) takes ``pretrained:<name>`` too.
 Outputs for a shipped policy (evaluations, exports) go to
 ``outputs/pretrained/<name>/`` instead of into the installed package.
 
-``python -m tsloco.policies list`` shows what is shipped; ``python -m tsloco.policies
+Finding a shipped policy is :mod:`tsloco.runs`' (the layer below, which opens every run);
+this module ships them. ``python -m tsloco.policies list`` shows what is shipped; ``python -m tsloco.policies
 ship <run> --name task`` copies a training run's latest checkpoint and files in
 (``ship <run>/checkpoints/model_<it>.pt`` ships that checkpoint, with metrics.csv up
 to its iteration).
@@ -22,54 +23,17 @@ import os
 import shutil
 import sys
 
-PREFIX = "pretrained:"
-FILES = ("checkpoints/latest.pt", ".hydra/config.yaml", "manifest.json", "metrics.csv")
+from tsloco.runs import (POLICY_FILES as FILES, PREFIX, CheckpointError, PolicyNotFound, available_policies as available,
+                         is_shipped, load_checkpoint, output_dir, policy_root, resolve, shipped_run_dir)
+from tsloco.training.run_files import MetricsCSV
 
-
-class PolicyNotFound(FileNotFoundError):
-    pass
-
-
-def policy_root() -> str:
-    env = os.environ.get("TSLOCO_POLICY_DIR")
-    return os.path.abspath(env) if env else os.path.join(os.path.dirname(os.path.abspath(__file__)), "data", "policies")
-
-
-def available() -> list[str]:
-    root = policy_root()
-    if not os.path.isdir(root):
-        return []
-    return sorted(n for n in os.listdir(root) if os.path.isfile(os.path.join(root, n, FILES[0])))
-
-
-def resolve(spec: str) -> str:
-    """The run directory of ``pretrained:<name>`` (clear error listing what is shipped)."""
-    name = spec[len(PREFIX):] if spec.startswith(PREFIX) else spec
-    path = os.path.join(policy_root(), name)
-    if not name or not os.path.isfile(os.path.join(path, FILES[0])):
-        have = available()
-        raise PolicyNotFound(f"no shipped policy {name!r} in {policy_root()}; available: "
-                             f"{', '.join(have) if have else 'none yet'}")
-    return path
-
-
-def is_shipped(run_dir: str) -> bool:
-    return os.path.dirname(os.path.abspath(run_dir)) == policy_root()
-
-
-def output_dir(run_dir: str) -> str:
-    """Where outputs about a run go: the run itself, or ``outputs/pretrained/<name>`` for a shipped one."""
-    if is_shipped(run_dir):
-        return os.path.abspath(os.path.join("outputs", "pretrained", os.path.basename(os.path.abspath(run_dir))))
-    return run_dir
+__all__ = ["FILES", "PREFIX", "PolicyNotFound", "available", "is_shipped", "output_dir", "policy_root",
+           "shipped_run_dir", "ship", "main"]
 
 
 def ship(path: str, name: str, root: str | None = None) -> str:
     """Copy a run's checkpoint (its latest, or the ``.pt`` named), resolved config, manifest
     and metrics into the policy library; metrics.csv is cut back to the checkpoint's iteration."""
-    from tsloco.runs import CheckpointError, load_checkpoint, resolve
-    from tsloco.training.run_files import MetricsCSV
-
     try:
         run_dir, ckpt_path = resolve(path)
     except CheckpointError as exc:

@@ -1,12 +1,13 @@
 """Open a training run: its checkpoint, saved configuration, manifest and actor.
 
-A run directory (README, "Training": run directory) holds ``checkpoints/model_<it>.pt``
+A run directory (docs/training.md, "Run directory") holds ``checkpoints/model_<it>.pt``
 and ``checkpoints/latest.pt`` (rsl-rl's format; ``iter`` = completed iterations),
 ``.hydra/config.yaml`` (the configuration it was trained with), ``manifest.json``
 (versions and the reference library's content hash) and ``metrics.csv`` (one row per
 iteration). Everything that takes a run — ``resume=``, ``tsloco.eval checkpoint=``,
 ``tsloco.export``, the analysis scripts, the sweep browser — takes a run directory, a
-``.pt`` file or ``pretrained:<name>`` (:mod:`tsloco.policies`) and reads it here:
+``.pt`` file or ``pretrained:<name>`` (a policy shipped in ``tsloco/data/policies/``) and reads
+it here:
 
 * :func:`open_run` — one checkpoint with its run's configuration and manifest, as a
   :class:`Run` (its :meth:`Run.actor`, the checked reference-library hash);
@@ -44,16 +45,57 @@ class RunError(ValueError):
     """A path holds no training run, or a run lacks what a reader needs."""
 
 
+# --- shipped policies (pretrained:<name>; shipping them is tsloco.policies') ---------------
+PREFIX = "pretrained:"
+POLICY_FILES = ("checkpoints/latest.pt", ".hydra/config.yaml", "manifest.json", "metrics.csv")
+
+
+class PolicyNotFound(FileNotFoundError):
+    pass
+
+
+def policy_root() -> str:
+    env = os.environ.get("TSLOCO_POLICY_DIR")
+    return os.path.abspath(env) if env else os.path.join(os.path.dirname(os.path.abspath(__file__)), "data", "policies")
+
+
+def available_policies() -> list[str]:
+    root = policy_root()
+    if not os.path.isdir(root):
+        return []
+    return sorted(n for n in os.listdir(root) if os.path.isfile(os.path.join(root, n, POLICY_FILES[0])))
+
+
+def shipped_run_dir(spec: str) -> str:
+    """The run directory of ``pretrained:<name>`` (clear error listing what is shipped)."""
+    name = spec[len(PREFIX):] if spec.startswith(PREFIX) else spec
+    path = os.path.join(policy_root(), name)
+    if not name or not os.path.isfile(os.path.join(path, POLICY_FILES[0])):
+        have = available_policies()
+        raise PolicyNotFound(f"no shipped policy {name!r} in {policy_root()}; available: "
+                             f"{', '.join(have) if have else 'none yet'}")
+    return path
+
+
+def is_shipped(run_dir: str) -> bool:
+    return os.path.dirname(os.path.abspath(run_dir)) == policy_root()
+
+
+def output_dir(run_dir: str) -> str:
+    """Where outputs about a run go: the run itself, or ``outputs/pretrained/<name>`` for a shipped one."""
+    if is_shipped(run_dir):
+        return os.path.abspath(os.path.join("outputs", "pretrained", os.path.basename(os.path.abspath(run_dir))))
+    return run_dir
+
+
 # --- paths and files ---------------------------------------------------------------------
 def resolve(path: str) -> tuple[str, str]:
     """(run_dir, checkpoint file) from a run directory, a .pt file or ``pretrained:<name>``
     (a policy shipped with the package, :mod:`tsloco.policies`); clear errors otherwise."""
-    from tsloco import policies
-
-    if str(path).startswith(policies.PREFIX):
+    if str(path).startswith(PREFIX):
         try:
-            path = policies.resolve(str(path))
-        except policies.PolicyNotFound as exc:
+            path = shipped_run_dir(str(path))
+        except PolicyNotFound as exc:
             raise CheckpointError(str(exc)) from None
     path = os.path.abspath(os.path.expanduser(str(path)))
     if os.path.isdir(path):
@@ -241,14 +283,12 @@ def _has_config(path: str) -> bool:
 def find_runs(paths: list[str]) -> tuple[list[str], list[str]]:
     """(run directories holding metrics.csv, sweep members skipped for having none yet) from
     run directories, ``pretrained:<name>`` and sweep directories (searched two levels deep)."""
-    from tsloco import policies
-
     runs, skipped = [], []
     for p in paths:
-        if p.startswith(policies.PREFIX):
+        if p.startswith(PREFIX):
             try:
-                p = policies.resolve(p)
-            except policies.PolicyNotFound as exc:
+                p = shipped_run_dir(p)
+            except PolicyNotFound as exc:
                 raise RunError(str(exc)) from None
         p = os.path.abspath(os.path.expanduser(p))
         if not os.path.isdir(p):

@@ -53,28 +53,14 @@ def rewrite_argv(argv: list[str]) -> list[str]:
 
 
 def _sweep_values(value: str) -> list[str]:
-    m = re.match(r"^range\((-?\d+),\s*(-?\d+)\)$", value)
+    """The values of one swept override: ``range(stop)``, ``range(start, stop[, step])``
+    (Hydra's, integers), ``a,b,c``; anything else is one value."""
+    m = re.match(r"^range\(\s*(-?\d+)\s*(?:,\s*(-?\d+)\s*)?(?:,\s*(-?\d+)\s*)?\)$", value)
     if m:
-        return [str(v) for v in range(int(m.group(1)), int(m.group(2)))]
+        a, b, step = (int(g) if g is not None else None for g in m.groups())
+        args = (0, a) if b is None else (a, b) if step is None else (a, b, step)
+        return [str(v) for v in range(*args)]
     return value.split(",") if "," in value and not value.startswith("[") else [value]
-
-
-# Hydra's command-line flags that take a value (``--cfg job``, ``-cn train``, ...)
-_FLAGS_WITH_VALUE = {"--cfg", "-c", "--package", "-p", "--config-path", "-cp", "--config-name", "-cn",
-                     "--config-dir", "-cd", "--experimental-rerun"}
-
-
-def _overrides_only(argv: list[str]) -> list[str]:
-    """The ``key=value`` overrides of ``argv``: flags and the values of flags dropped."""
-    out, skip = [], False
-    for a in argv:
-        if skip:
-            skip = False
-        elif a.startswith("-"):
-            skip = a in _FLAGS_WITH_VALUE
-        else:
-            out.append(a)
-    return out
 
 
 def validate_overrides(argv: list[str]) -> None:
@@ -82,9 +68,9 @@ def validate_overrides(argv: list[str]) -> None:
     from hydra.errors import HydraException
     from omegaconf.errors import OmegaConfBaseException
 
-    from tsloco.config import ConfigError, compose, compose_error, validate
+    from tsloco.config import ConfigError, compose, compose_error, overrides_only, validate
 
-    overrides = [a for a in _overrides_only(argv) if not a.startswith("hydra")]
+    overrides = [a for a in overrides_only(argv) if not a.startswith("hydra")]
     sweeps = {i: _sweep_values(a.split("=", 1)[1]) for i, a in enumerate(overrides) if "=" in a}
     base = [a.split("=", 1)[0] + "=" + sweeps[i][0] if i in sweeps else a for i, a in enumerate(overrides)]
     variants = [base] + [base[:i] + [overrides[i].split("=", 1)[0] + "=" + v] + base[i + 1:]

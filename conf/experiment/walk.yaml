@@ -1,5 +1,5 @@
 # @package _global_
-# The walking recipe of the five seeds per space (README "Results"; docs/training.md), one name:
+# The walking recipe of the five seeds per space (docs/results.md, claim 1; docs/training.md), one name:
 #   python -m tsloco.train +experiment=walk action=task seed=0..4
 # = ppo=fast_step env.max_tilt_deg=30 env.init_joint_vel=zero env.workers=1 train.save_interval=10.
 # It is also the baseline every ablation arm (conf/experiment/ablate_*.yaml) differs from in one thing.

@@ -1,5 +1,5 @@
 # @package reference
-# Spring-mass reference library (paper: "References"; tsloco/references, README "Reference library").
+# Spring-mass reference library (paper: "References"; tsloco/references, docs/references.md).
 # Passed as keyword arguments to tsloco.references.load_library(**cfg.reference).
 path: null          # library .npz; null = the packaged tsloco/data/references.npz
                     # (rebuild it with `python -m tsloco.references build [--out FILE]`)

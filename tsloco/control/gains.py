@@ -32,9 +32,9 @@ def _vec(name: str, value, n: int) -> np.ndarray:
     except (TypeError, ValueError):
         raise GainError(f"gains.{name} must be a list of {n} numbers, got {value!r}") from None
     if arr.size != n:
-        raise GainError(f"gains.{name} must have {n} entries, got {arr.size}: {list(arr)}")
+        raise GainError(f"gains.{name} must have {n} entries, got {arr.size}: {arr.tolist()}")
     if not np.all(np.isfinite(arr)) or np.any(arr < 0):
-        raise GainError(f"gains.{name} must be finite and non-negative, got {list(arr)}")
+        raise GainError(f"gains.{name} must be finite and non-negative, got {arr.tolist()}")
     return arr
 
 

@@ -28,7 +28,7 @@ from tsloco.robot.state import TASK_MOTORS, RobotIndex, check_frame, yaw_wxyz
 FREE_LIN, FREE_ROT, BALL, HINGE = 0, 1, 2, 3
 # Cassie's leg: 13 tree dofs, 3 task joints, 8 active dofs (the task joints and the 5
 # loop-dependent ones). The leg kernel is compiled for these sizes as constants, which
-# unrolls its loops: 3.9 → 3.4 µs per call, and 2.2 µs with its helpers inlined (README,
+# unrolls its loops: 3.9 → 3.4 µs per call, and 2.2 µs with its helpers inlined (docs/performance.md,
 # "Measured levers"); other sizes run the same code with sizes read at run time.
 CASSIE_LEG = (13, 3, 8)
 # Rows of one leg's loop-closure residual c = p1 − p2: its two ``connect`` loops

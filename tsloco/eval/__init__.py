@@ -9,7 +9,7 @@ writes into the eval directory (default ``<run>/eval/<tag>/`` for a checkpoint,
 ``outputs/eval/<time>_<policy>_<sim>/`` otherwise; ``hydra.run.dir`` overrides it):
 
 * ``rollouts.parquet``: one row per policy step (40 Hz) or, with ``rate=control``,
-  per 2 kHz tick; columns :data:`COLUMNS` (README, "Evaluation");
+  per 2 kHz tick; columns :data:`COLUMNS` (docs/evaluation.md, "rollouts.parquet");
 * ``rollout.rrd``: every episode in 3D with its time series (:mod:`tsloco.viz`),
   unless ``log.rerun=false``;
 * ``eval.yaml``: the options, the configuration used and a summary per episode.

@@ -13,7 +13,7 @@ import sys
 import hydra
 from omegaconf import DictConfig
 
-from tsloco.config import compose, compose_error
+from tsloco.config import compose, compose_error, overrides_only
 from tsloco.eval.api import EvalError, check, default_out_dir, evaluate
 
 
@@ -29,16 +29,19 @@ def rewrite_argv(argv: list[str]) -> list[str]:
 
     from tsloco.runs import CheckpointError
 
+    if any(a in ("-h", "--help", "--hydra-help") for a in argv):
+        return list(argv)  # Hydra prints the help; nothing is checked or written
     if any(a in ("-m", "--multirun") for a in argv):
         _cli_error("tsloco.eval runs one evaluation; give several speeds=[...] instead of a multirun")
-    overrides = [a for a in argv if not a.startswith("-") and not a.startswith("hydra")]
+    overrides = [a for a in overrides_only(argv) if not a.startswith("hydra")]
     try:
         cfg = compose("eval", overrides)
         run = check(cfg)
         out = list(argv)
         if not any(a.startswith("hydra.run.dir=") for a in argv):
             path = default_out_dir(cfg, run)
-            out.append(f"hydra.run.dir={path}" if re.fullmatch(r"[\w/.\-]+", path) else f"hydra.run.dir='{path}'")
+            # first: Hydra's parser takes the overrides before any flag (``--cfg job``)
+            out.insert(0, f"hydra.run.dir={path}" if re.fullmatch(r"[\w/.\-]+", path) else f"hydra.run.dir='{path}'")
         return out
     except (HydraException, OmegaConfBaseException) as exc:
         _cli_error(compose_error(exc))

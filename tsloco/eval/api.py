@@ -32,6 +32,12 @@ class EvalError(ValueError):
 
 def check_options(cfg) -> None:
     """Raise :class:`EvalError` for invalid evaluation options (no files read)."""
+    from tsloco.config import ConfigError, check_kinds
+
+    try:
+        check_kinds(cfg)
+    except ConfigError as exc:
+        raise EvalError(str(exc)) from None
     if cfg.policy not in POLICIES:
         raise EvalError(f"policy must be one of {', '.join(POLICIES)}, got {cfg.policy!r}")
     if cfg.rate not in RATES:
@@ -48,6 +54,10 @@ def check_options(cfg) -> None:
         raise EvalError(f"seconds must be > 0, got {cfg.seconds}")
     if int(cfg.episodes) < 1:
         raise EvalError(f"episodes must be >= 1, got {cfg.episodes}")
+    from tsloco.viz.rollout import LAYOUTS
+
+    if cfg.log.get("rerun_layout", "plots") not in LAYOUTS:
+        raise EvalError(f"log.rerun_layout must be one of {', '.join(LAYOUTS)}, got {cfg.log.rerun_layout!r}")
     if cfg.phase is not None and not 0.0 <= float(cfg.phase) < 1.0:
         raise EvalError(f"phase must be in [0, 1) or null (random), got {cfg.phase}")
 
@@ -66,7 +76,7 @@ def default_out_dir(cfg, run: Run | None = None) -> str:
     stamp = time.strftime("%Y-%m-%d_%H-%M-%S")
     if not cfg.checkpoint:
         return os.path.abspath(os.path.join("outputs", "eval", f"{stamp}_{cfg.policy}_{cfg.sim.name}"))
-    from tsloco.policies import output_dir
+    from tsloco.runs import output_dir
 
     run = run or open_run(cfg.checkpoint)
     tag = cfg.tag or f"it{run.iteration}_{cfg.policy}_{cfg.sim.name}_{stamp}"
@@ -89,7 +99,7 @@ def run_eval(checkpoint=None, policy: str = "checkpoint", speeds=(0.5,), seconds
     """
     if checkpoint is not None and policy == "checkpoint" and not str(checkpoint):
         raise EvalError("checkpoint is empty")
-    from tsloco.policies import PREFIX
+    from tsloco.runs import PREFIX
 
     path = None if checkpoint is None else str(checkpoint)
     if path is not None and not path.startswith(PREFIX):
@@ -154,7 +164,7 @@ def evaluate(cfg: DictConfig, out_dir: str, run: Run | None = None):
     from tsloco.config import make_env, reference_table
     from tsloco.eval.rollout import Kinematics, action_names, episode_table, policy_fn, rollout
     from tsloco.eval.walking import walking_report
-    from tsloco.training.run_files import git_sha
+    from tsloco.provenance import git_sha
 
     if run is None:
         run = check(cfg)
@@ -189,7 +199,9 @@ def evaluate(cfg: DictConfig, out_dir: str, run: Run | None = None):
 
         rrd = os.path.join(out_dir, "rollout.rrd")
         prefixes = [f"episodes/{ep.index:02d}_v{ep.cmd_vx:.2f}" for ep in episodes]
-        rec = open_recording(rrd, "tsloco_eval", blueprint=episode_blueprint(prefixes))
+        starts = [ep.qpos[0, 0, 0:3] for ep in episodes]
+        blueprint = episode_blueprint(prefixes, starts=starts, layout=str(cfg.log.get("rerun_layout", "plots")))
+        rec = open_recording(rrd, "tsloco_eval", blueprint=blueprint)
         names = action_names(env.action)
         for ep, prefix in zip(episodes, prefixes):
             log_episode(rec, env.loop.m, ep, prefix, float(cfg.log.rerun_hz), names, kinematics=kin,

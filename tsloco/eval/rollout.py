@@ -6,7 +6,7 @@ of each 2 kHz tick, reference row, measured GRF, foot targets — read through a
 ``env.loop.run`` (the environment itself is unchanged; an episode's data end before
 the environment's automatic reset). :func:`episode_table` turns an
 :class:`Episode` into rows, one per policy step (``rate="policy"``) or per tick
-(``rate="control"``). Row semantics (README, "Evaluation"):
+(``rate="control"``). Row semantics (docs/evaluation.md, "rollouts.parquet"):
 
 * instantaneous quantities (``t``, ``phase``, φ, base, feet, targets, x_ref) are
   those at the row's first tick (policy rate: the state the policy observed);

@@ -40,7 +40,7 @@ removes mirror-image local minima. Speeds are solved by continuation from 1.0 m/
 
 Stiffness and rest length (k = 10 kN/m, l0 = 0.93 m, k·l0/(mg) ≈ 28) were chosen
 among a few values (6.3–20 kN/m) as the best overall match to the authors' library
-(peak forces, CoM heights, mid-stance unloading at high speed); see the README.
+(peak forces, CoM heights, mid-stance unloading at high speed); see docs/references.md.
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """Writing a run directory's files: atomic checkpoints, ``metrics.csv``, ``manifest.json``.
 
-Reading them (resolving ``resume=`` / ``checkpoint=``, the saved configuration, the
+What the manifest records about the code is :mod:`tsloco.provenance`'. Reading them (resolving ``resume=`` / ``checkpoint=``, the saved configuration, the
 metrics) is :mod:`tsloco.runs`'.
 """
 
@@ -10,35 +10,13 @@ import csv
 import json
 import os
 import platform
-import subprocess
 import sys
 import time
-from importlib import metadata
 
-PACKAGES = ("tsloco", "mujoco", "mujoco-menagerie", "pin", "torch", "rsl-rl-lib", "hydra-core",
-            "rerun-sdk", "numpy", "numba", "pandas", "gymnasium")
-
-
-def git_sha() -> dict:
-    here = os.path.dirname(os.path.abspath(__file__))
-    try:
-        sha = subprocess.run(["git", "rev-parse", "HEAD"], cwd=here, capture_output=True, text=True,
-                             timeout=10).stdout.strip()
-        dirty = subprocess.run(["git", "status", "--porcelain"], cwd=here, capture_output=True, text=True,
-                               timeout=10).stdout.strip() != ""
-        return {"git_sha": sha or "unknown", "git_dirty": dirty}
-    except (OSError, subprocess.SubprocessError):
-        return {"git_sha": "unknown", "git_dirty": None}
-
+from tsloco.provenance import git_sha, package_versions
 
 def write_manifest(run_dir: str, reference_hash: str, extra: dict | None = None) -> str:
-    versions = {}
-    for p in PACKAGES:
-        try:
-            versions[p] = metadata.version(p)
-        except metadata.PackageNotFoundError:
-            versions[p] = None
-    man = {**git_sha(), "packages": versions, "python": sys.version.split()[0],
+    man = {**git_sha(), "packages": package_versions(), "python": sys.version.split()[0],
            "reference_library_hash": reference_hash, "command": " ".join(sys.argv),
            "host": platform.node(), "cpus": os.cpu_count(), "started": time.strftime("%Y-%m-%dT%H:%M:%S"),
            **(extra or {})}

@@ -1,4 +1,4 @@
-"""One evaluation episode in the rerun viewer (README, "Evaluation, rerun recordings and policy export").
+"""One evaluation episode in the rerun viewer (docs/evaluation.md, "rerun recordings").
 
 Under an entity prefix ``P`` (``episodes/<k>_v<speed>`` in ``rollout.rrd``,
 ``rollouts/it_<iteration>`` in ``train.rrd``):
@@ -148,13 +148,34 @@ def log_episode(rec: rr.RecordingStream, m, ep, prefix: str, hz: float = 200.0, 
     return K
 
 
-def episode_blueprint(prefixes: list[str], names: list[str] | None = None) -> rrb.Blueprint:
-    """One tab per episode: the 3D scene beside its main time series."""
+LAYOUTS = ("plots", "3d")  # the 3D scene beside its main time series | the 3D scene alone
+PELVIS = "cassie-pelvis"  # the body the 3D view's eye follows
+
+
+def follow_eye(world: str, start=None) -> rrb.EyeControls3D:
+    """An eye that follows the pelvis of the robot under ``world``, from the side and a little
+    ahead (``start``: the pelvis position at the first frame, where the eye begins)."""
+    x, y, z = (0.0, 0.0, 0.9) if start is None else (float(v) for v in start)
+    return rrb.EyeControls3D(tracking_entity=f"{world}/robot/{PELVIS}", position=(x + 0.9, y - 2.4, z + 0.45),
+                             look_target=(x + 0.2, y, z - 0.4))
+
+
+def episode_blueprint(prefixes: list[str], names: list[str] | None = None, starts=None,
+                      layout: str = "plots") -> rrb.Blueprint:
+    """One tab per episode: the 3D scene, its eye following the pelvis (``starts``: each episode's
+    first pelvis position), beside its main time series (``layout="plots"``) or alone (``"3d"``)."""
+    if layout not in LAYOUTS:
+        raise ValueError(f"unknown rerun layout {layout!r}; valid: {', '.join(LAYOUTS)}")
     tabs = []
     for i, p in enumerate(prefixes):
+        view = rrb.Spatial3DView(origin=f"{p}/world", name="3D",
+                                 eye_controls=follow_eye(f"{p}/world", None if starts is None else starts[i]))
+        name = names[i] if names else p
+        if layout == "3d":
+            tabs.append(rrb.Horizontal(view, name=name))
+            continue
         plots = [rrb.TimeSeriesView(origin=f"{p}/plots/{k}", name=k)
                  for k in ("base_vx", "base_z", "phi", "grf_z", "reward", "action")]
-        tabs.append(rrb.Horizontal(rrb.Spatial3DView(origin=f"{p}/world", name="3D"), rrb.Vertical(*plots[:3]),
-                                   rrb.Vertical(*plots[3:]), column_shares=[3, 2, 2],
-                                   name=names[i] if names else p))
-    return rrb.Blueprint(rrb.Tabs(*tabs), collapse_panels=False)
+        tabs.append(rrb.Horizontal(view, rrb.Vertical(*plots[:3]), rrb.Vertical(*plots[3:]), column_shares=[3, 2, 2],
+                                   name=name))
+    return rrb.Blueprint(rrb.Tabs(*tabs), collapse_panels=layout == "3d")

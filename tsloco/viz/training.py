@@ -1,4 +1,4 @@
-"""``train.rrd``: training in the rerun viewer (README, "Evaluation, rerun recordings and policy export").
+"""``train.rrd``: training in the rerun viewer (docs/evaluation.md, "rerun recordings").
 
 :class:`TrainingRecorder` is a :class:`~tsloco.training.runner.TslocoRunner`
 callback (``runner.callbacks``): after every iteration it logs that iteration's
@@ -42,7 +42,7 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from tsloco.viz.rollout import log_episode, open_recording
+from tsloco.viz.rollout import follow_eye, log_episode, open_recording
 
 # metrics.csv column -> entity metrics/<group>: one multi-series entity per group of like-scaled
 # values (one chunk per group and flush keeps the file small: ~1 KB per iteration)
@@ -74,7 +74,8 @@ def episode_tab(prefix: str, name: str, summary: bool = False) -> rrb.Horizontal
     plots = [rrb.TimeSeriesView(origin=f"{prefix}/plots/{k}", name=k)
              for k in ("base_vx", "base_z", "phi", "grf_z", "reward", "action")]
     right = [rrb.TextDocumentView(origin=f"{prefix}/summary", name="summary")] if summary else []
-    return rrb.Horizontal(rrb.Spatial3DView(origin=f"{prefix}/world", name="3D"), rrb.Vertical(*plots[:3]),
+    view = rrb.Spatial3DView(origin=f"{prefix}/world", name="3D", eye_controls=follow_eye(f"{prefix}/world"))
+    return rrb.Horizontal(view, rrb.Vertical(*plots[:3]),
                           rrb.Vertical(*right, *plots[3:], row_shares=[1, 3, 3, 3] if summary else None),
                           column_shares=[3, 2, 2], name=name)
 
