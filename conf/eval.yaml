@@ -20,6 +20,11 @@ stochastic: false   # sample the Gaussian policy instead of using its mean (tanh
 tag: null           # eval directory name under <run>/eval/; null = it<iteration>_<policy>_<sim>_<time>
 workers: 1          # threads stepping the simulations (one per episode); null = all cores
 
+perturb:            # a push on the pelvis (tsloco/eval/perturb.py); a zero force = none
+  push_force: [0.0, 0.0, 0.0]  # N, in each robot's heading frame at the push's start (x forward, y left, z up)
+  push_time: 1.0               # s after the episode's start (from the first 40 Hz step starting then)
+  push_duration: 0.1           # s (whole 25 ms policy steps, at least one)
+
 log:
   rerun: true       # write rollout.rrd
   rerun_hz: 200     # 3D frames per second in rollout.rrd (2000 = every 2 kHz tick)
@@ -48,6 +53,7 @@ hydra:
         sim=floor|hung|held     the simulator variant
         log.rerun=true          write rollout.rrd
         log.rerun_layout=3d     the 3D scene alone in each episode's tab (default: beside its plots)
+        perturb.push_force=[0,200,0] perturb.push_time=1.0   a 0.1 s push on the pelvis (N, heading frame)
 
       Examples:
         python -m tsloco.eval checkpoint=pretrained:task 'speeds=[0.0,0.5,1.0,1.5,2.0]' seconds=10 episodes=4

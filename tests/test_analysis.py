@@ -348,3 +348,50 @@ def test_analysis_without_the_cassie_model_says_so(tmp_path):
                        env={**os.environ, "MENAGERIE_ROOT": str(tmp_path / "no_menagerie")})
     assert r.returncode == 2 and "Traceback" not in r.stderr
     assert "error: cannot load Cassie" in r.stderr
+
+
+# --- robustness to pushes ----------------------------------------------------------------
+def test_recovery_time_from_a_synthetic_table():
+    from analysis import robustness
+
+    t = np.arange(0, 4.0, 0.025)
+    v = np.where((t >= 1.0) & (t < 2.0), 1.6, 1.0)  # knocked 0.6 m/s off a 1 m/s command for 1 s
+    df = pd.DataFrame({"episode": 0, "t": t, "cmd_vx": 1.0, "base_vx": v, "base_vy": 0.0, "base_qw": 1.0,
+                       "base_qx": 0.0, "base_qy": 0.0, "base_qz": 0.0, "phase": (t / 0.8) % 1.0,
+                       "terminated": False, "push_x": np.where((t >= 1.0) & (t < 1.1), 200.0, 0.0),
+                       "push_y": 0.0, "push_z": 0.0})
+    m = robustness.episode_metrics(df, tol=0.15, push_start=1.0, push_end=1.1).iloc[0]
+    # the 20-sample (0.5 s) trailing mean is within 0.15 m/s of 1 m/s once at most 5 of its samples
+    # are 1.6: from the sample at t = 2.0 + 14 × 0.025 = 2.35 s on
+    assert m["recover_s"] == pytest.approx(2.35 - 1.1)
+    assert m["phase_at_push"] == pytest.approx((1.0 / 0.8) % 1.0)
+    assert m["peak_forward_change"] == pytest.approx(0.6) and not m["fell"]
+    fell = df.assign(terminated=np.r_[np.zeros(len(t) - 1, bool), True])
+    assert np.isnan(robustness.episode_metrics(fell, 0.15, 1.0, 1.1).iloc[0]["recover_s"])
+
+
+def test_robustness_sweep_pushes_the_robot_the_way_it_says(tmp_path, capsys):
+    """Zero residuals, one speed: a 300 N push to the left (heading frame) for 0.1 s moves the
+    pelvis sideways, to the left, faster than the same episode without it."""
+    from analysis import robustness
+
+    res = robustness.main(["--policy", "zero", "--forces", "0,300", "--directions", "left,right", "--phases", "0",
+                           "--speeds", "0.5", "--seconds", "0.8", "--push-time", "0.25", "--out", str(tmp_path)])
+    for f in ("episodes.csv", "summary.csv", "robustness.json", "robustness.png"):
+        assert (tmp_path / f).is_file()
+    eps = pd.read_csv(tmp_path / "episodes.csv").set_index("direction")
+    assert list(eps.index) == ["none", "left", "right"] and list(eps["impulse_Ns"]) == [0.0, 30.0, 30.0]
+    assert eps.loc["none", "phase_at_push"] == pytest.approx(eps.loc["left", "phase_at_push"])  # same state
+    assert eps.loc["left", "peak_side_speed"] > eps.loc["none", "peak_side_speed"] + 0.3
+    side = {}
+    for d in ("left", "right"):
+        df = pd.read_parquet(tmp_path / "evals" / f"zero_(task)_f300_{d}_p0" / "rollouts.parquet")
+        from analysis.common import to_heading
+
+        _, vy = to_heading(df, "base_vx", "base_vy")
+        side[d] = vy[(df["t"] > 0.3).to_numpy() & (df["t"] < 0.45).to_numpy()].mean()
+    assert side["left"] > 0.3 and side["right"] < -0.3
+    assert set(res["summary"]["direction"]) == {"none", "left", "right"}
+    with pytest.raises(SystemExit):
+        robustness.main(["--policy", "zero", "--directions", "up", "--out", str(tmp_path)])
+    assert "unknown ['up']" in capsys.readouterr().err

@@ -56,6 +56,12 @@ def check_options(cfg) -> None:
         raise EvalError(f"episodes must be >= 1, got {cfg.episodes}")
     from tsloco.viz.rollout import LAYOUTS
 
+    from tsloco.eval.perturb import Push, PushError
+
+    try:
+        Push.from_config(cfg.get("perturb"))
+    except PushError as exc:
+        raise EvalError(str(exc)) from None
     if cfg.log.get("rerun_layout", "plots") not in LAYOUTS:
         raise EvalError(f"log.rerun_layout must be one of {', '.join(LAYOUTS)}, got {cfg.log.rerun_layout!r}")
     if cfg.phase is not None and not 0.0 <= float(cfg.phase) < 1.0:
@@ -189,7 +195,10 @@ def evaluate(cfg: DictConfig, out_dir: str, run: Run | None = None):
         policy = lambda obs: np.zeros((len(obs), env.num_actions))  # noqa: E731
     else:
         policy = policy_fn(run.actor(), bool(cfg.stochastic))
-    episodes = rollout(env, policy, info["steps"], progress=bool(cfg.log.progress))
+    from tsloco.eval.perturb import Push
+
+    push = Push.from_config(cfg.get("perturb"))
+    episodes = rollout(env, policy, info["steps"], progress=bool(cfg.log.progress), push=push)
     kin = Kinematics(env.loop.m)
     df = pd.concat([episode_table(ep, kin, cfg.rate) for ep in episodes], ignore_index=True)
     df.to_parquet(os.path.join(out_dir, "rollouts.parquet"), index=False)
@@ -215,7 +224,10 @@ def evaluate(cfg: DictConfig, out_dir: str, run: Run | None = None):
         warnings.warn(change, stacklevel=2)
     opts = {k: OmegaConf.to_container(cfg[k], resolve=True) if isinstance(cfg[k], DictConfig) else cfg[k]
             for k in ("checkpoint", "policy", "speeds", "seconds", "episodes", "seed", "rate", "phase",
-                      "init_noise", "init_joint_vel", "stochastic", "tag", "workers")}
+                      "init_noise", "init_joint_vel", "stochastic", "tag", "workers", "perturb")
+            if k in cfg}
+    opts["push"] = None if push is None else {"force_heading_N": list(push.force), "first_step": push.first_step,
+                                              "steps": push.n_steps, "impulse_Ns": push.impulse}
     opts["speeds"] = [float(v) for v in cfg.speeds]
     opts["sim"] = str(cfg.sim.name)
     doc = {"eval": opts, "checkpoint": info["checkpoint"], "run_dir": info["run_dir"],

@@ -16,7 +16,9 @@ the environment's automatic reset). :func:`episode_table` turns an
   heading frame) are means over the step's 50 ticks (control rate: that tick's);
 * ``action_*`` (policy output a ∈ [−1, 1], residual = scale ⊙ a), ``reward``,
   ``r_<term>`` belong to the step; ``terminated`` / ``time_out`` mark the episode's
-  last step (control rate: its last tick).
+  last step (control rate: its last tick);
+* ``push_x/y/z``: the push on the pelvis during the step (world frame, N; zero without one,
+  :mod:`tsloco.eval.perturb`).
 """
 
 from __future__ import annotations
@@ -42,7 +44,7 @@ _FORCES = [f"{p}_{s}_{c}" for p in ("grf", "fref") for s in "lr" for c in _XYZ]
 COLUMNS = (["episode", "step", "tick", "t", "cmd_vx", "phase", "phi_l", "phi_r",
             "base_x", "base_y", "base_z", "base_vx", "base_vy", "base_vz", "base_qw", "base_qx", "base_qy", "base_qz"]
            + _FEET + _FORCES + [f"action_{i}" for i in range(ACT_DIM)] + ["reward"] + [f"r_{k}" for k in TERMS]
-           + ["terminated", "time_out"])
+           + ["terminated", "time_out", "push_x", "push_y", "push_z"])
 TASK_ACTION_NAMES = ("left_foot_x", "left_foot_y", "left_foot_z", "right_foot_x", "right_foot_y", "right_foot_z",
                      "left_hip_yaw", "left_foot_pitch", "right_hip_yaw", "right_foot_pitch")
 JOINT_ACTION_NAMES = tuple(f"{s}_{j}" for s in ("left", "right")
@@ -74,6 +76,7 @@ class Episode:
     terms: dict = field(default_factory=dict)  # r_<term> (S,) each
     terminated: np.ndarray = None  # (S,) bool
     time_out: np.ndarray = None  # (S,) bool
+    push: np.ndarray = None  # (S, 3) the push on the pelvis in each step, world frame (N); None: no push
 
     @property
     def steps(self) -> int:
@@ -100,12 +103,15 @@ class LoopTap:
         del self.loop.run  # the class's method again
 
 
-def rollout(env, policy, n_steps: int, progress: bool = True, desc: str = "eval") -> list[Episode]:
+def rollout(env, policy, n_steps: int, progress: bool = True, desc: str = "eval", push=None) -> list[Episode]:
     """Run every simulation of ``env`` (already reset) for up to ``n_steps`` policy steps.
 
     ``policy(obs (N, 47)) -> actions (N, 10)``. A simulation's episode ends at its first
-    termination (fall, divergence, non-finite action) or time-out.
+    termination (fall, divergence, non-finite action) or time-out. ``push``: a
+    :class:`~tsloco.eval.perturb.Push` on every simulation's pelvis (None: none).
     """
+    from tsloco.eval.perturb import PushApplier
+
     n, loop = env.num_envs, env.loop
     alive = np.ones(n, bool)
     length = np.full(n, n_steps)
@@ -114,9 +120,13 @@ def rollout(env, policy, n_steps: int, progress: bool = True, desc: str = "eval"
     terms = {k: [] for k in TERMS}
     speed, period = loop.speed.copy(), loop.period.copy()
     obs = env.observation_array()
+    pusher = PushApplier(loop, push) if push is not None else None
+    forces = []
     with LoopTap(loop) as tap, torch.inference_mode():
         for i in tqdm(range(n_steps), desc=desc, unit="step", disable=not progress, leave=False):
             buf["phase0"].append(loop.phase.copy())
+            if pusher is not None:
+                forces.append(pusher.before_step(i, alive))
             a, _ = sanitize_actions(policy(obs))
             obs, reward, term, tout, info = env.step_numpy(a)
             for k in keys:
@@ -132,7 +142,10 @@ def rollout(env, policy, n_steps: int, progress: bool = True, desc: str = "eval"
             alive &= ~ended
             if not alive.any():
                 break
+    if pusher is not None:
+        pusher.clear()
     arr = {k: np.stack(v, axis=1) for k, v in buf.items()}  # (N, S, ...)
+    pushes = np.stack(forces, axis=1) if forces else None  # (N, S, 3)
     frame = getattr(loop, "frame", "heading")
     if env.action in FOOT_ACTIONS and frame != "heading":  # the controller's frame -> the heading frame H
         quat = arr["qpos"][..., 3:7]
@@ -147,7 +160,8 @@ def rollout(env, policy, n_steps: int, progress: bool = True, desc: str = "eval"
         tout[-1] |= not term[-1]  # reached n_steps: the episode's end is a time-out
         out.append(Episode(e, float(speed[e]), env.action, loop.dt, float(period[e]), arr["phase0"][e, :S],
                            *(arr[k][e, :S] for k in keys), arr["actions"][e, :S], arr["reward"][e, :S],
-                           {k: v[e, :S] for k, v in tarr.items()}, term, tout))
+                           {k: v[e, :S] for k, v in tarr.items()}, term, tout,
+                           None if pushes is None else pushes[e, :S]))
     return out
 
 
@@ -193,6 +207,9 @@ def episode_table(ep: Episode, kin: Kinematics, rate: str = "policy") -> pd.Data
     for k in TERMS:
         cols[f"r_{k}"] = per_step(ep.terms[k])
     cols["terminated"], cols["time_out"] = last(ep.terminated), last(ep.time_out)
+    push = per_step(ep.push if ep.push is not None else np.zeros((S, 3)))
+    for i, c in enumerate(_XYZ):
+        cols[f"push_{c}"] = push[:, i]
     return pd.DataFrame(cols, columns=COLUMNS)
 
 

@@ -11,7 +11,8 @@ Under an entity prefix ``P`` (``episodes/<k>_v<speed>`` in ``rollout.rrd``,
   reference paths of the whole episode as line strips (``…_path``);
 * ``P/world/forces/{grf,f_ref}``: measured GRF (world frame, that tick's) and F_ref
   (heading frame rotated to world) as arrows at the measured feet, 1 m per
-  ``FORCE_SCALE`` N;
+  ``FORCE_SCALE`` N; ``…/forces/push``: a push on the pelvis (:mod:`tsloco.eval.perturb`),
+  an arrow ending at the pelvis, same scale;
 * ``P/plots/…``: base forward velocity vs command, base height vs reference, φ per
   leg, vertical GRF vs F_ref, the reward and every ``r_<term>``, the actions.
 
@@ -125,6 +126,11 @@ def log_episode(rec: rr.RecordingStream, m, ep, prefix: str, hz: float = 200.0, 
         rec.log(path, rr.Arrows3D.from_fields(colors=[color], radii=[0.006]), static=True)
         rec.send_columns(path, indexes=times, columns=rr.Arrows3D.columns(
             origins=soles.reshape(-1, 3), vectors=vec.reshape(-1, 3) / FORCE_SCALE).partition([2] * K))
+    if ep.push is not None and np.any(ep.push):  # the push on the pelvis, an arrow pointing into it
+        push = np.repeat(ep.push, T, axis=0)[ticks] / FORCE_SCALE
+        path = f"{world}/forces/push"
+        rec.log(path, rr.Arrows3D.from_fields(colors=[(240, 170, 20)], radii=[0.012]), static=True)
+        rec.send_columns(path, indexes=times, columns=rr.Arrows3D.columns(origins=base_p - push, vectors=push).partition([1] * K))
 
     # time series: state at the 3D frame rate, per-step quantities at 40 Hz
     plots = f"{prefix}/plots"

@@ -1,0 +1,199 @@
+"""Robustness to pushes: a perturbation sweep for any policy.
+
+Each policy (``--policy pretrained:task``, a run directory or ``.pt``, or ``zero`` = the
+controller with zero residuals in ``--action`` space; repeat ``--policy`` to compare)
+walks at each commanded speed and gets one push on the pelvis (``tsloco.eval``'s
+``perturb.*`` options, :mod:`tsloco.eval.perturb`) for every magnitude × direction ×
+initial gait phase of the sweep. Episodes start from the same initial states as
+``tsloco.eval`` (``--seed``); the push starts at ``--push-time`` and lasts
+``--duration`` (whole 25 ms policy steps), its direction in the robot's heading frame.
+
+Per episode: whether it fell (the training termination: pelvis below 0.6 m or, if the
+run was trained with it, tilted past ``env.max_tilt_deg``), the gait phase when the push
+began, the peak sideways and forward pelvis speed change, the time to recover (from the
+push's end until the 0.5 s mean forward speed is back within ``--tol`` of the command
+for the rest of the episode; empty if it fell or never did) and the mean |v − cmd| after
+the push. Written: ``episodes.csv``, ``summary.csv`` (per policy, magnitude, direction:
+survival, median recovery, speed error), ``robustness.json`` and ``robustness.png``
+(survival heatmap, magnitude × direction, one panel per policy).
+
+    python analysis/robustness.py --policy pretrained:task --policy pretrained:joint
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+
+import numpy as np
+import pandas as pd
+
+if __package__ in (None, ""):
+    sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+from analysis.common import AnalysisError, cli, out_dir, parse_floats, save_figure, to_heading, write_json  # noqa: E402
+
+DIRECTIONS = {"forward": (1.0, 0.0), "backward": (-1.0, 0.0), "left": (0.0, 1.0), "right": (0.0, -1.0)}
+STEP_DT = 0.025  # s, one policy step
+
+
+def parse_args(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], epilog=__doc__.split("\n\n")[-1],
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--policy", action="append", required=True,
+                   help="pretrained:NAME, a run directory or .pt, or zero (repeat to compare policies)")
+    p.add_argument("--action", default="task", help="action space of --policy zero (task, joint, task_ik)")
+    p.add_argument("--speeds", default="0.5,1.0,1.5", help="commanded speeds, m/s (default 0.5,1.0,1.5)")
+    p.add_argument("--forces", default="0,100,200,300", help="push magnitudes, N (default 0,100,200,300)")
+    p.add_argument("--directions", default="forward,backward,left,right",
+                   help=f"push directions in the heading frame, of {', '.join(DIRECTIONS)}")
+    p.add_argument("--phases", default="0,0.25,0.5,0.75", help="initial gait phases, one episode each")
+    p.add_argument("--push-time", type=float, default=1.5, help="s after the start (default 1.5)")
+    p.add_argument("--duration", type=float, default=0.1, help="push duration, s (default 0.1)")
+    p.add_argument("--seconds", type=float, default=5.0, help="episode length, s (default 5)")
+    p.add_argument("--tol", type=float, default=0.15, help="recovered: |v - cmd| within this, m/s (default 0.15)")
+    p.add_argument("--seed", type=int, default=0, help="initial-state seed, as tsloco.eval's")
+    p.add_argument("--workers", type=int, default=1, help="threads stepping the simulations")
+    p.add_argument("--out", default=None, help="output folder (default outputs/figures/robustness)")
+    return p.parse_args(argv)
+
+
+def _sweep(a):
+    speeds, forces, phases = (parse_floats(getattr(a, k), f"--{k}") for k in ("speeds", "forces", "phases"))
+    dirs = [d.strip() for d in a.directions.split(",") if d.strip()]
+    bad = [d for d in dirs if d not in DIRECTIONS]
+    if bad or not dirs:
+        raise AnalysisError(f"--directions: unknown {bad}; valid: {', '.join(DIRECTIONS)}")
+    if any(f < 0 for f in forces) or any(not 0 <= p < 1 for p in phases):
+        raise AnalysisError("--forces must be >= 0 and --phases in [0, 1)")
+    if not a.push_time + a.duration < a.seconds:
+        raise AnalysisError("--push-time + --duration must end before --seconds")
+    # a zero force has no direction: one episode set for it
+    pushes = [(f, d) for f in forces for d in (dirs if f > 0 else ["none"])]
+    return speeds, pushes, phases
+
+
+def episode_metrics(df: pd.DataFrame, tol: float, push_start: float, push_end: float) -> pd.DataFrame:
+    """One row per episode of a rollout table with its push: fell, phase at the push,
+    speed changes, recovery time and speed error after the push."""
+    rows = []
+    for ep, g in df.groupby("episode", sort=True):
+        t = g["t"].to_numpy()
+        fwd, side = to_heading(g, "base_vx", "base_vy")
+        cmd = float(g["cmd_vx"].iloc[0])
+        pushed = (g[["push_x", "push_y", "push_z"]].abs().sum(axis=1) > 0).to_numpy()
+        start = int(np.argmax(pushed)) if pushed.any() else int(np.searchsorted(t, push_start - 1e-9))
+        fell = bool(g["terminated"].any())
+        after = t >= push_end
+        mean_fwd = pd.Series(fwd).rolling(round(0.5 / STEP_DT), min_periods=1).mean().to_numpy()
+        off = np.abs(mean_fwd - cmd) > tol
+        recover = np.nan
+        if not fell and after.any():
+            late_off = np.nonzero(off & after)[0]
+            first_ok = (late_off[-1] + 1) if len(late_off) else int(np.argmax(after))
+            if first_ok < len(t):
+                recover = max(0.0, float(t[first_ok] - push_end))
+        base = slice(max(0, start - 4), max(start, 1))  # the 4 steps before the push
+        rows.append({"episode": int(ep), "cmd_vx": cmd, "fell": fell, "fell_at_s": float(t[-1]) if fell else np.nan,
+                     "phase_at_push": float(g["phase"].iloc[min(start, len(g) - 1)]),
+                     "peak_side_speed": float(np.max(np.abs(side[start:] - side[base].mean()))) if start < len(t)
+                     else np.nan,
+                     "peak_forward_change": float(np.max(np.abs(fwd[start:] - fwd[base].mean()))) if start < len(t)
+                     else np.nan,
+                     "recover_s": recover,
+                     "speed_error_after": float(np.mean(np.abs(fwd[after] - cmd))) if after.any() else np.nan})
+    return pd.DataFrame(rows)
+
+
+def _policy_spec(value: str, action: str) -> dict:
+    if value == "zero":
+        return {"label": f"zero ({action})", "checkpoint": None, "policy": "zero", "overrides": [f"action={action}"]}
+    from tsloco.runs import CheckpointError, open_run
+
+    try:
+        run = open_run(value)
+    except CheckpointError as exc:
+        raise AnalysisError(f"--policy {value}: {exc}") from None
+    label = value if value.startswith("pretrained:") else os.path.basename(run.run_dir)
+    return {"label": label, "checkpoint": value, "policy": "checkpoint", "overrides": []}
+
+
+def run(a):
+    from tqdm import tqdm
+
+    from tsloco.eval import EvalError, run_eval
+
+    speeds, pushes, phases = _sweep(a)
+    specs = [_policy_spec(p, a.action) for p in a.policy]
+    out = out_dir(a.out, "robustness")
+    push_start = np.ceil(a.push_time / STEP_DT - 1e-9) * STEP_DT  # as tsloco.eval.perturb.Push
+    push_end = push_start + max(1, round(a.duration / STEP_DT)) * STEP_DT
+    rows = []
+    jobs = [(s, f, d, ph) for s in specs for f, d in pushes for ph in phases]
+    for spec, force, direction, phase in tqdm(jobs, desc="robustness", unit="eval"):
+        ux, uy = DIRECTIONS.get(direction, (0.0, 0.0))
+        ov = [*spec["overrides"], f"phase={phase}", f"perturb.push_force=[{force * ux},{force * uy},0.0]",
+              f"perturb.push_time={a.push_time}", f"perturb.push_duration={a.duration}", f"workers={a.workers}",
+              "log.progress=false"]
+        tag = f"{spec['label'].replace(':', '_').replace(' ', '_')}_f{force:g}_{direction}_p{phase:g}"
+        try:
+            df, _ = run_eval(checkpoint=spec["checkpoint"], policy=spec["policy"], speeds=speeds, seconds=a.seconds,
+                             seed=a.seed, rerun=False, out_dir=os.path.join(out, "evals", tag), overrides=ov)
+        except EvalError as exc:
+            raise AnalysisError(str(exc)) from None
+        m = episode_metrics(df, a.tol, push_start, push_end)
+        rows.append(m.assign(policy=spec["label"], force_N=force, direction=direction, phase0=phase,
+                             impulse_Ns=force * max(1, round(a.duration / STEP_DT)) * STEP_DT))
+    eps = pd.concat(rows, ignore_index=True)
+    eps.to_csv(os.path.join(out, "episodes.csv"), index=False)
+    summary = (eps.groupby(["policy", "force_N", "direction"], sort=False)
+               .agg(episodes=("fell", "size"), falls=("fell", "sum"), recover_s_median=("recover_s", "median"),
+                    speed_error_after=("speed_error_after", "mean"), peak_side_speed=("peak_side_speed", "mean"))
+               .reset_index())
+    summary["survival"] = 1.0 - summary["falls"] / summary["episodes"]
+    summary.to_csv(os.path.join(out, "summary.csv"), index=False)
+    doc = {"options": {k: getattr(a, k) for k in ("policy", "action", "speeds", "forces", "directions", "phases",
+                                                   "push_time", "duration", "seconds", "tol", "seed")},
+           "push_end_s": float(push_end), "summary": summary.to_dict(orient="records")}
+    write_json(doc, os.path.join(out, "robustness.json"))
+    _figure(summary, [s["label"] for s in specs], os.path.join(out, "robustness.png"))
+    return {"out": out, "summary": summary}
+
+
+def _figure(summary: pd.DataFrame, labels: list[str], path: str) -> str:
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, len(labels), figsize=(4.2 * len(labels), 3.4), squeeze=False)
+    for ax, label in zip(axes[0], labels):
+        s = summary[summary["policy"] == label]
+        forces = sorted(s["force_N"].unique())
+        dirs = [d for d in [*DIRECTIONS, "none"] if d in set(s["direction"])]
+        grid = np.full((len(forces), len(dirs)), np.nan)
+        for _, r in s.iterrows():
+            grid[forces.index(r["force_N"]), dirs.index(r["direction"])] = r["survival"]
+        im = ax.imshow(grid, vmin=0, vmax=1, cmap="RdYlGn", origin="lower", aspect="auto")
+        for i in range(len(forces)):
+            for j in range(len(dirs)):
+                if np.isfinite(grid[i, j]):
+                    ax.text(j, i, f"{grid[i, j]:.0%}", ha="center", va="center", fontsize=8)
+        ax.set_xticks(range(len(dirs)), dirs)
+        ax.set_yticks(range(len(forces)), [f"{f:g}" for f in forces])
+        ax.set(title=label, xlabel="push direction (heading frame)", ylabel="push force (N)")
+    fig.colorbar(im, ax=axes[0].tolist(), label="survival")
+    return save_figure(fig, path)
+
+
+def report(res):
+    s = res["summary"]
+    with pd.option_context("display.width", 160):
+        print(s[["policy", "force_N", "direction", "episodes", "falls", "survival", "recover_s_median",
+                 "speed_error_after"]].to_string(index=False))
+    print(f"-> {res['out']}")
+
+
+def main(argv=None):
+    return cli(parse_args, run, report, argv)
+
+
+if __name__ == "__main__":
+    main()

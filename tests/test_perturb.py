@@ -1,0 +1,83 @@
+"""Pushes on the pelvis (``perturb.*`` of ``tsloco.eval``), tested as physics: on a robot in
+the air the push's impulse is the whole robot's change of linear momentum, beside gravity's."""
+
+from __future__ import annotations
+
+import os
+
+import mujoco
+import numpy as np
+import pytest
+
+
+def _momentum(m, d, qpos, qvel) -> np.ndarray:
+    """Σ m_b v_b of the whole robot (world frame) at a state."""
+    d.qpos[:], d.qvel[:] = qpos, qvel
+    mujoco.mj_forward(m, d)
+    mujoco.mj_subtreeVel(m, d)
+    return m.body_subtreemass[0] * d.subtree_linvel[0].copy()
+
+
+def test_a_push_is_the_robots_momentum_change_in_the_air():
+    from tsloco.config import compose, make_env
+    from tsloco.eval.perturb import STEP_DT, Push
+    from tsloco.eval.rollout import rollout
+    from tsloco.robot.state import heading_rotation
+
+    env = make_env(compose("train", ["reference=standing", "env.num_envs=2", "env.workers=1"]), seed=3)
+    env.reset_all()
+    loop = env.loop
+    for d in loop.datas:  # 2 m up: no contact for the few steps below, the controller still running
+        d.qpos[2] += 2.0
+        mujoco.mj_forward(loop.m, d)
+    push = Push((50.0, 200.0, 30.0), time=0.02, duration=0.05)
+    assert (push.first_step, push.n_steps) == (1, 2)  # whole 25 ms steps from the first starting at 0.02 s
+    episodes = rollout(env, lambda obs: np.zeros((len(obs), 10)), 5, progress=False, push=push)
+    m, d = loop.m, mujoco.MjData(loop.m)
+    mass, g = m.body_subtreemass[0], m.opt.gravity
+    a, b = push.first_step, push.first_step + push.n_steps
+    for ep in episodes:
+        assert ep.steps == 5 and not ep.terminated.any()
+        F = ep.push[a]
+        # the heading-frame force, turned into the world by the pelvis yaw at the push's start
+        np.testing.assert_allclose(F, heading_rotation(ep.qpos[a, 0, 3:7]) @ push.force, atol=1e-9)
+        np.testing.assert_array_equal(ep.push[b:], 0.0)
+        np.testing.assert_array_equal(ep.push[:a], 0.0)
+        T = push.n_steps * STEP_DT
+        dP = _momentum(m, d, ep.qpos[b, 0], ep.qvel[b, 0]) - _momentum(m, d, ep.qpos[a, 0], ep.qvel[a, 0])
+        np.testing.assert_allclose(dP[:2], F[:2] * T, rtol=0, atol=1e-3 * np.linalg.norm(F) * T)
+        np.testing.assert_allclose(dP[2], (F[2] + mass * g[2]) * T, rtol=2e-3)
+        # without the push, only gravity changes it
+        before = _momentum(m, d, ep.qpos[a, 0], ep.qvel[a, 0]) - _momentum(m, d, ep.qpos[0, 0], ep.qvel[0, 0])
+        np.testing.assert_allclose(before[:2], 0.0, atol=1e-2)
+    for dd in loop.datas:  # the force does not outlive the rollout
+        assert not dd.xfrc_applied.any()
+
+
+def test_eval_push_options_columns_recording_and_errors(tmp_path):
+    from rerun.chunk import RrdReader
+
+    from tsloco.eval import EvalError, run_eval
+
+    df, out = run_eval(policy="zero", speeds=[0.5], seconds=0.5, out_dir=str(tmp_path / "ev"),
+                       overrides=["reference=standing", "phase=0.2", "perturb.push_force=[0,100,0]",
+                                  "perturb.push_time=0.1", "perturb.push_duration=0.1"])
+    pushed = df[df["push_y"] != 0]
+    assert list(pushed["step"]) == [4, 5, 6, 7]  # from t = 0.1 s, 4 steps of 25 ms
+    np.testing.assert_allclose(np.hypot(pushed["push_x"], pushed["push_y"]), 100.0)
+    import yaml
+
+    doc = yaml.safe_load(open(os.path.join(out, "eval.yaml")))
+    assert doc["eval"]["perturb"]["push_force"] == [0, 100, 0]
+    assert doc["eval"]["push"]["steps"] == 4 and doc["eval"]["push"]["impulse_Ns"] == pytest.approx(10.0)
+    arrows = [c.to_record_batch() for c in RrdReader(os.path.join(out, "rollout.rrd")).stream().to_chunks()
+              if c.entity_path == "/episodes/00_v0.50/world/forces/push"]
+    assert any("Arrows3D:vectors" in b.schema.names for b in arrows)  # the push drawn on the pelvis
+    df0, _ = run_eval(policy="zero", speeds=[0.5], seconds=0.2, out_dir=str(tmp_path / "none"), rerun=False,
+                      overrides=["reference=standing"])
+    assert (df0[["push_x", "push_y", "push_z"]] == 0).all().all()  # no push by default
+    for bad, message in (("perturb.push_force=[1,2]", "perturb.push_force must be 3 finite numbers"),
+                         ("perturb.push_time=-1", "perturb.push_time must be >= 0"),
+                         ("perturb.push_duration=0", "perturb.push_duration must be > 0")):
+        with pytest.raises(EvalError, match=message.replace(".", r"\.")):
+            run_eval(policy="zero", out_dir=str(tmp_path / "x"), overrides=["reference=standing", bad])
