@@ -17,6 +17,13 @@ the push. Written: ``episodes.csv``, ``summary.csv`` (per policy, magnitude, dir
 survival, median recovery, speed error), ``robustness.json`` and ``robustness.png``
 (survival heatmap, magnitude × direction, one panel per policy).
 
+``--vary KEY=V1,V2,...`` repeats the sweep for each value of one setting that an evaluation
+applies to any policy: the simulator (``sim.*``, e.g. the actuator delay
+``--vary sim.actuator.delay_ticks=0,6,12``, 0–6 ms at 2 kHz) or the evaluation's own
+``init_noise``, ``init_joint_vel``, ``stochastic`` (a trained policy's env, gains and reward
+are its run's). Values split at commas outside brackets; ``summary.csv`` then has a row
+per value and ``robustness_vary.png`` draws survival against it, one line per push magnitude.
+
     python analysis/robustness.py --policy pretrained:task --policy pretrained:joint
 """
 
@@ -35,6 +42,7 @@ from analysis.common import AnalysisError, cli, out_dir, parse_floats, save_figu
 
 DIRECTIONS = {"forward": (1.0, 0.0), "backward": (-1.0, 0.0), "left": (0.0, 1.0), "right": (0.0, -1.0)}
 STEP_DT = 0.025  # s, one policy step
+VARY_EVAL_KEYS = ("init_noise", "init_joint_vel", "stochastic")
 
 
 def parse_args(argv=None):
@@ -52,6 +60,8 @@ def parse_args(argv=None):
     p.add_argument("--duration", type=float, default=0.1, help="push duration, s (default 0.1)")
     p.add_argument("--seconds", type=float, default=5.0, help="episode length, s (default 5)")
     p.add_argument("--tol", type=float, default=0.15, help="recovered: |v - cmd| within this, m/s (default 0.15)")
+    p.add_argument("--vary", default=None, metavar="KEY=V1,V2,...",
+                   help="repeat the sweep for each value of one tsloco.eval setting (e.g. sim.actuator.delay_ticks=0,6,12)")
     p.add_argument("--seed", type=int, default=0, help="initial-state seed, as tsloco.eval's")
     p.add_argument("--workers", type=int, default=1, help="threads stepping the simulations")
     p.add_argument("--out", default=None, help="output folder (default outputs/figures/robustness)")
@@ -70,7 +80,34 @@ def _sweep(a):
         raise AnalysisError("--push-time + --duration must end before --seconds")
     # a zero force has no direction: one episode set for it
     pushes = [(f, d) for f in forces for d in (dirs if f > 0 else ["none"])]
-    return speeds, pushes, phases
+    return speeds, pushes, phases, _vary(a.vary)
+
+
+def _vary(text: str | None) -> tuple[str | None, list[str]]:
+    """``KEY=V1,V2`` as (KEY, [V1, V2]); commas inside brackets belong to a value."""
+    if not text:
+        return None, [None]
+    key, eq, values = text.partition("=")
+    out, depth, cur = [], 0, ""
+    for ch in values:
+        if ch in "[(":
+            depth += 1
+        elif ch in "])":
+            depth -= 1
+        if ch == "," and depth == 0:
+            out.append(cur)
+            cur = ""
+        else:
+            cur += ch
+    out.append(cur)
+    out = [v.strip() for v in out if v.strip()]
+    key = key.strip()
+    if not eq or not out:
+        raise AnalysisError(f"--vary: expected KEY=V1,V2,..., got {text!r}")
+    if not (key.startswith("sim.") or key in VARY_EVAL_KEYS):
+        raise AnalysisError(f"--vary {key}: only sim.* and {', '.join(VARY_EVAL_KEYS)} apply to every policy "
+                            "(a trained policy's env, gains and reward are its run's)")
+    return key, out
 
 
 def episode_metrics(df: pd.DataFrame, tol: float, push_start: float, push_end: float) -> pd.DataFrame:
@@ -123,47 +160,54 @@ def run(a):
 
     from tsloco.eval import EvalError, run_eval
 
-    speeds, pushes, phases = _sweep(a)
+    speeds, pushes, phases, (vary_key, vary_values) = _sweep(a)
     specs = [_policy_spec(p, a.action) for p in a.policy]
     out = out_dir(a.out, "robustness")
     push_start = np.ceil(a.push_time / STEP_DT - 1e-9) * STEP_DT  # as tsloco.eval.perturb.Push
     push_end = push_start + max(1, round(a.duration / STEP_DT)) * STEP_DT
     rows = []
-    jobs = [(s, f, d, ph) for s in specs for f, d in pushes for ph in phases]
-    for spec, force, direction, phase in tqdm(jobs, desc="robustness", unit="eval"):
+    jobs = [(s, v, f, d, ph) for s in specs for v in vary_values for f, d in pushes for ph in phases]
+    for spec, value, force, direction, phase in tqdm(jobs, desc="robustness", unit="eval"):
         ux, uy = DIRECTIONS.get(direction, (0.0, 0.0))
         ov = [*spec["overrides"], f"phase={phase}", f"perturb.push_force=[{force * ux},{force * uy},0.0]",
               f"perturb.push_time={a.push_time}", f"perturb.push_duration={a.duration}", f"workers={a.workers}",
-              "log.progress=false"]
+              "log.progress=false", *([f"{vary_key}={value}"] if vary_key else [])]
         tag = f"{spec['label'].replace(':', '_').replace(' ', '_')}_f{force:g}_{direction}_p{phase:g}"
+        if vary_key:
+            tag += f"_v{vary_values.index(value)}"  # the value's place in --vary
         try:
             df, _ = run_eval(checkpoint=spec["checkpoint"], policy=spec["policy"], speeds=speeds, seconds=a.seconds,
                              seed=a.seed, rerun=False, out_dir=os.path.join(out, "evals", tag), overrides=ov)
         except EvalError as exc:
             raise AnalysisError(str(exc)) from None
         m = episode_metrics(df, a.tol, push_start, push_end)
-        rows.append(m.assign(policy=spec["label"], force_N=force, direction=direction, phase0=phase,
+        rows.append(m.assign(policy=spec["label"], vary=vary_key or "", value=value or "", force_N=force,
+                             direction=direction, phase0=phase,
                              impulse_Ns=force * max(1, round(a.duration / STEP_DT)) * STEP_DT))
     eps = pd.concat(rows, ignore_index=True)
     eps.to_csv(os.path.join(out, "episodes.csv"), index=False)
-    summary = (eps.groupby(["policy", "force_N", "direction"], sort=False)
+    summary = (eps.groupby(["policy", "vary", "value", "force_N", "direction"], sort=False)
                .agg(episodes=("fell", "size"), falls=("fell", "sum"), recover_s_median=("recover_s", "median"),
                     speed_error_after=("speed_error_after", "mean"), peak_side_speed=("peak_side_speed", "mean"))
                .reset_index())
     summary["survival"] = 1.0 - summary["falls"] / summary["episodes"]
     summary.to_csv(os.path.join(out, "summary.csv"), index=False)
     doc = {"options": {k: getattr(a, k) for k in ("policy", "action", "speeds", "forces", "directions", "phases",
-                                                   "push_time", "duration", "seconds", "tol", "seed")},
+                                                   "push_time", "duration", "seconds", "tol", "seed", "vary")},
            "push_end_s": float(push_end), "summary": summary.to_dict(orient="records")}
     write_json(doc, os.path.join(out, "robustness.json"))
-    _figure(summary, [s["label"] for s in specs], os.path.join(out, "robustness.png"))
+    labels = [s["label"] for s in specs]
+    first = summary[summary["value"] == summary["value"].iloc[0]]  # the heatmap: the first value of --vary
+    _figure(first, labels, os.path.join(out, "robustness.png"))
+    if vary_key:
+        _vary_figure(summary, labels, vary_key, vary_values, os.path.join(out, "robustness_vary.png"))
     return {"out": out, "summary": summary}
 
 
 def _figure(summary: pd.DataFrame, labels: list[str], path: str) -> str:
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, len(labels), figsize=(4.2 * len(labels), 3.4), squeeze=False)
+    fig, axes = plt.subplots(1, len(labels), figsize=(4.6 * len(labels), 3.6), squeeze=False)
     for ax, label in zip(axes[0], labels):
         s = summary[summary["policy"] == label]
         forces = sorted(s["force_N"].unique())
@@ -176,17 +220,34 @@ def _figure(summary: pd.DataFrame, labels: list[str], path: str) -> str:
             for j in range(len(dirs)):
                 if np.isfinite(grid[i, j]):
                     ax.text(j, i, f"{grid[i, j]:.0%}", ha="center", va="center", fontsize=8)
-        ax.set_xticks(range(len(dirs)), dirs)
+        ax.set_xticks(range(len(dirs)), dirs, rotation=30)
         ax.set_yticks(range(len(forces)), [f"{f:g}" for f in forces])
         ax.set(title=label, xlabel="push direction (heading frame)", ylabel="push force (N)")
     fig.colorbar(im, ax=axes[0].tolist(), label="survival")
     return save_figure(fig, path)
 
 
+def _vary_figure(summary: pd.DataFrame, labels, key: str, values: list[str], path: str) -> str:
+    """Survival against the varied setting, one line per push magnitude (all directions pooled)."""
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, len(labels), figsize=(4.2 * len(labels), 3.2), squeeze=False, sharey=True)
+    for ax, label in zip(axes[0], labels):
+        s = summary[summary["policy"] == label]
+        for force, g in s.groupby("force_N", sort=True):
+            pooled = g.groupby("value", sort=False)[["falls", "episodes"]].sum()
+            pooled = pooled.reindex(values)
+            ax.plot(range(len(values)), 1 - pooled["falls"] / pooled["episodes"], "o-", label=f"{force:g} N")
+        ax.set_xticks(range(len(values)), values, rotation=20, fontsize=7)
+        ax.set(title=label, xlabel=key, ylabel="survival", ylim=(-0.05, 1.05))
+        ax.legend(fontsize=7)
+    return save_figure(fig, path)
+
+
 def report(res):
     s = res["summary"]
     with pd.option_context("display.width", 160):
-        print(s[["policy", "force_N", "direction", "episodes", "falls", "survival", "recover_s_median",
+        print(s[["policy", "vary", "value", "force_N", "direction", "episodes", "falls", "survival", "recover_s_median",
                  "speed_error_after"]].to_string(index=False))
     print(f"-> {res['out']}")
 

@@ -395,3 +395,21 @@ def test_robustness_sweep_pushes_the_robot_the_way_it_says(tmp_path, capsys):
     with pytest.raises(SystemExit):
         robustness.main(["--policy", "zero", "--directions", "up", "--out", str(tmp_path)])
     assert "unknown ['up']" in capsys.readouterr().err
+
+
+def test_robustness_vary_repeats_the_sweep_per_value(tmp_path, capsys):
+    import yaml
+
+    from analysis import robustness
+
+    res = robustness.main(["--policy", "zero", "--forces", "0", "--phases", "0", "--speeds", "0.5", "--seconds", "0.6",
+                           "--push-time", "0.2", "--vary", "sim.actuator.delay_ticks=0,12", "--out", str(tmp_path)])
+    s = res["summary"]
+    assert list(s["value"]) == ["0", "12"] and set(s["vary"]) == {"sim.actuator.delay_ticks"}
+    assert (tmp_path / "robustness_vary.png").is_file()
+    delays = [yaml.safe_load(open(tmp_path / "evals" / f"zero_(task)_f0_none_p0_v{i}" / "eval.yaml"))
+              ["config"]["sim"]["actuator"]["delay_ticks"] for i in (0, 1)]
+    assert delays == [0, 12]  # the value reached the simulation
+    with pytest.raises(SystemExit):
+        robustness.main(["--policy", "zero", "--vary", "env.num_envs=1,2", "--out", str(tmp_path)])
+    assert "only sim.*" in capsys.readouterr().err
