@@ -81,3 +81,29 @@ def test_eval_push_options_columns_recording_and_errors(tmp_path):
                          ("perturb.push_duration=0", "perturb.push_duration must be > 0")):
         with pytest.raises(EvalError, match=message.replace(".", r"\.")):
             run_eval(policy="zero", out_dir=str(tmp_path / "x"), overrides=["reference=standing", bad])
+
+
+def test_floor_friction_bounds_the_contact_forces(tmp_path):
+    """``sim.floor_friction=μ``: a push makes the feet slide, and every foot's measured GRF stays
+    in the friction cone |F_t| ≤ μ F_n (reached while sliding); the MJCF's μ = 1 allows more."""
+    from tsloco.eval import run_eval
+
+    ratio = {}
+    for mu in (0.2, None):
+        ov = ["reference=standing", "phase=0.2", "perturb.push_force=[300,0,0]", "perturb.push_time=0.05",
+              "perturb.push_duration=0.2", *([f"sim.floor_friction={mu}"] if mu else [])]
+        df, _ = run_eval(policy="zero", speeds=[0.0], seconds=0.4, rate="control", rerun=False,
+                         out_dir=str(tmp_path / f"mu{mu}"), overrides=ov)
+        r = []
+        for s in "lr":
+            fz = df[f"grf_{s}_z"].to_numpy()
+            ft = np.hypot(df[f"grf_{s}_x"], df[f"grf_{s}_y"]).to_numpy()
+            r.append(ft[fz > 30] / fz[fz > 30])
+        ratio[mu] = np.concatenate(r)
+        assert len(ratio[mu]) > 100
+    assert ratio[0.2].max() <= 0.2 * (1 + 1e-6) and ratio[0.2].max() > 0.19  # on the cone: sliding
+    assert ratio[None].max() > 0.5
+    from tsloco.robot.model import SimVariant
+
+    with pytest.raises(ValueError, match="sim.floor_friction must be > 0"):
+        SimVariant("floor", floor_friction=0.0)

@@ -120,7 +120,7 @@ INTEGER_KEYS = frozenset({
 })
 NULL_DEFAULT_KINDS = {  # key: kind, for keys whose default is null (null stays valid for them)
     "env.workers": "integer", "env.max_tilt_deg": "number", "train.update_threads": "integer",
-    "reference.robot_mass": "number", "sim.weld_height": "number", "phase": "number",
+    "reference.robot_mass": "number", "sim.weld_height": "number", "sim.floor_friction": "number", "phase": "number",
 }
 NULLABLE_KEYS = frozenset(NULL_DEFAULT_KINDS) | {"workers"}
 SCALAR_OR_LIST = ("gains.", "action.scale")  # a number here means the same number on every entry
@@ -203,7 +203,8 @@ def env_config(cfg) -> EnvConfig:
 def sim_variant(cfg) -> tuple[SimVariant, ActuatorConfig]:
     s = _plain(cfg.sim)
     actuator = ActuatorConfig(**s.get("actuator", {}))
-    return SimVariant(s["name"], s.get("weld_height"), tuple(s.get("weld_solref", (0.001, 1.0)))), actuator
+    return SimVariant(s["name"], s.get("weld_height"), tuple(s.get("weld_solref", (0.001, 1.0))),
+                      s.get("floor_friction")), actuator
 
 
 def reference_table(cfg):

@@ -6,3 +6,4 @@ defaults:
 name: hung
 weld_height: 1.5   # pelvis height held by the weld (m); null = variant default
 weld_solref: [0.001, 1.0]  # weld stiffness (time constant s, damping ratio); 2 ticks is the stiffest stable
+floor_friction: null  # the ground's sliding friction for every contact with it; null = the MJCF's (1.0)

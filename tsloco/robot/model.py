@@ -43,15 +43,21 @@ class SimVariant:
     variant's default: 1.5 m hung, the home standing height held).
     ``weld_solref``: the weld's MuJoCo solref (time constant, damping ratio);
     the stiffest stable value at 2 kHz is 2 timesteps.
+    ``floor_friction``: the ground's sliding friction coefficient for every contact with
+    it (``None`` = the MJCF's, 1.0); the floor then has contact priority, so its value is
+    the contact's whatever the foot geoms say.
     """
 
     name: str = "floor"
     weld_height: float | None = None
     weld_solref: tuple[float, float] = (0.001, 1.0)
+    floor_friction: float | None = None
 
     def __post_init__(self):
         if self.name not in VARIANTS:
             raise ValueError(f"unknown sim variant {self.name!r}; valid: {', '.join(VARIANTS)}")
+        if self.floor_friction is not None and not float(self.floor_friction) > 0:
+            raise ValueError(f"sim.floor_friction must be > 0 or null, got {self.floor_friction}")
 
     @property
     def height(self) -> float:
@@ -146,6 +152,10 @@ def build_spec(variant: SimVariant | str = "floor") -> mujoco.MjSpec:
     if variant.name == "hung":
         for geom in spec.worldbody.geoms:  # nothing to touch: the feet hang free
             geom.contype, geom.conaffinity = 0, 0
+    if variant.floor_friction is not None:
+        floor = spec.geom("floor")
+        floor.priority = 1  # a contact with the floor takes the floor's friction
+        floor.friction = [float(variant.floor_friction), *list(floor.friction)[1:]]
     return spec
 
 
