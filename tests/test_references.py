@@ -1,7 +1,9 @@
-"""The spring-mass reference library (paper: "References").
+"""The spring-mass reference libraries (paper: "References").
 
-They load the packaged library (tsloco/data/references.npz) and check it; one test
-optimizes a single speed on a coarse grid to prove the optimizer works.
+They load each packaged library (``default``: tsloco/data/references.npz, the
+effort-minimal gaits; ``bouncing``: the authors' CoM bounce and mid-stance unloading) and
+check it as physics; one test optimizes a single speed on a coarse grid to prove the
+optimizer works.
 """
 
 import json
@@ -24,9 +26,14 @@ from tsloco.references.spring_mass import (GaitOptimizer, SpringMassParams, gait
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 
+@pytest.fixture(scope="module", params=["default", "bouncing"])
+def lib_name(request):
+    return request.param
+
+
 @pytest.fixture(scope="module")
-def lib():
-    return load_library()
+def lib(lib_name):
+    return load_library(library=lib_name)
 
 
 @pytest.fixture(scope="module")
@@ -189,13 +196,13 @@ def test_optimizer_coarse_grid():
     assert Fz.min() >= -1e-9 and g.step_length == pytest.approx(T / 2)
 
 
-def test_show_json_has_the_issue_keys(lib):
+def test_show_json_has_the_issue_keys(lib, lib_name):
     s = summarize(lib)
     assert list(s) == [f"{v:.1f}" for v in lib.speeds]
     for row in s.values():
         assert tuple(row) == KEYS and len(row["stance_force_profile"]) == 21
         assert row["mean_vertical_force_bw"] == pytest.approx(1.0, abs=0.02)
-    out = subprocess.run([sys.executable, "-m", "tsloco.references", "show", "--json"],
+    out = subprocess.run([sys.executable, "-m", "tsloco.references", "show", "--json", "--library", lib_name],
                          capture_output=True, text=True, check=True, cwd=ROOT,
                          env={**os.environ})
     shown = json.loads(out.stdout)
@@ -218,10 +225,11 @@ def test_hash_detects_a_changed_file(tmp_path):
         load_library(str(tmp_path / "bad.npz"))
 
 
-def test_config_group_loads_and_overrides(lib):
+def test_config_group_loads_and_overrides(lib, lib_name):
     from omegaconf import OmegaConf
 
-    cfg = OmegaConf.to_container(OmegaConf.load(ROOT / "conf" / "reference" / "default.yaml"))
+    cfg = OmegaConf.to_container(OmegaConf.load(ROOT / "conf" / "reference" / f"{lib_name}.yaml"))
+    assert cfg["library"] == lib_name
     assert cfg["phi_ramp"] == 0.075 and cfg["swing_height"] == 0.15
     assert load_library(**cfg).hash == lib.hash
     wide = load_library(**{**cfg, "phi_ramp": 0.15, "robot_mass": 30.0})
@@ -231,9 +239,9 @@ def test_config_group_loads_and_overrides(lib):
     assert np.allclose(r1.F_ref * lib.robot_mass, r0.F_ref * 30.0)
 
 
-def test_swing_height_override_keeps_ik_consistent(lib, robot, rng):
+def test_swing_height_override_keeps_ik_consistent(lib, lib_name, robot, rng):
     """A different swing height raises the swing curves and re-solves the joint references."""
-    low = load_library(swing_height=0.10)
+    low = load_library(swing_height=0.10, library=lib_name)
     n = 400
     ph = np.arange(n) / n
     r0, r1 = lib.evaluate(np.full(n, 1.0), ph), low.evaluate(np.full(n, 1.0), ph)
@@ -255,3 +263,57 @@ def test_reference_robot_mass_reaches_the_library_through_the_config():
     m0 = robot_mass(robot_model())  # the default: the MuJoCo model's mass
     assert abs(m0 - 30.0) > 1.0
     np.testing.assert_allclose(t1.table[:, :, F_REF] * m0, t0.table[:, :, F_REF] * 30.0, rtol=1e-12)
+
+
+# the authors' library (cassie-facts.md): CoM height range per speed, per-foot peak force
+AUTHORS_COM_Z = {0.0: (0.84, 0.92), 1.0: (0.82, 0.90), 2.0: (0.80, 0.85)}
+
+
+def _stance_profile(lib, v: float, n: int = 2000):
+    """The left foot's |F| (body weights) over the cycle and its single-stance mask."""
+    ph = np.arange(n) / n
+    r = lib.evaluate(np.full(n, v), ph)
+    F = np.linalg.norm(r.F_ref[:, 0], axis=-1) / (lib.robot_mass * lib.gravity)
+    i = int(round(v * 10))
+    td_l, lo_l, td_r, lo_r = lib.events[i]
+    right_swing = (ph > lo_r + 0.01) & (ph < td_r - 0.01)  # the left foot alone on the ground
+    return F, right_swing, r
+
+
+def test_bouncing_library_has_the_authors_force_shape_and_bounce():
+    """reference=bouncing: at 0–2 m/s the per-foot peak is within 15 % of the authors'
+    1.45–1.55 body weights, the force falls below 10 % of the peak in mid single stance at
+    every speed ≤ 1.5 m/s, and the CoM height range is the authors' within 2 cm."""
+    lib = load_library(library="bouncing")
+    for v in (0.0, 0.5, 1.0, 1.5, 2.0):
+        F, single, r = _stance_profile(lib, v)
+        peak = F.max()
+        assert 1.45 * 0.85 <= peak <= 1.55 * 1.15, (v, peak)
+        if v <= 1.5:
+            assert F[single].min() < 0.10 * peak, (v, F[single].min(), peak)
+        com_z = r.base_z + lib.meta["library"]["com_offset"][2]
+        if v in AUTHORS_COM_Z:
+            lo, hi = AUTHORS_COM_Z[v]
+            assert abs(com_z.min() - lo) <= 0.02 and abs(com_z.max() - hi) <= 0.02, (v, com_z.min(), com_z.max())
+    # the effort-minimal default has no such trough at 1 m/s (why this library exists)
+    F, single, _ = _stance_profile(load_library(), 1.0)
+    assert F[single].min() > 0.5 * F.max()
+
+
+def test_bouncing_keeps_the_timing_steps_and_mean_force():
+    """Timing and step lengths are set per speed (the authors'), the same in both libraries;
+    the cycle-mean vertical force is the body weight (a periodic gait)."""
+    a, b = load_library(), load_library(library="bouncing")
+    np.testing.assert_allclose(a.periods, b.periods)
+    np.testing.assert_allclose(a.ds_fractions, b.ds_fractions)
+    np.testing.assert_allclose(a.events, b.events)
+    np.testing.assert_allclose(a.gaits["feet"][:, 1, 0] - a.gaits["feet"][:, 0, 0],
+                               b.gaits["feet"][:, 1, 0] - b.gaits["feet"][:, 0, 0], atol=1e-9)  # step
+    assert b.meta["spring_mass"]["trough_force"] == 0.05 and "trough_force" not in a.meta["spring_mass"]
+    # stance legs within Cassie's reach at every optimizer node
+    p = SpringMassParams.from_dict(b.meta["spring_mass"])
+    G = b.gaits
+    for i in range(len(b.speeds)):
+        com = G["state"][i][:, :3]
+        reach = np.linalg.norm(com - G["feet"][i][0], axis=1)  # the right leg stands all half cycle
+        assert reach.max() <= p.max_leg_length + 1e-6

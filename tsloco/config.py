@@ -220,7 +220,7 @@ def reference_table(cfg):
     from tsloco.references import load_library
 
     lib = load_library(path=r.get("path"), phi_ramp=r.get("phi_ramp"), swing_height=r.get("swing_height"),
-                       robot_mass=r.get("robot_mass"))
+                       robot_mass=r.get("robot_mass"), library=r.get("library", "default"))
     return RefTable.from_library(lib)
 
 

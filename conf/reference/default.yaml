@@ -1,7 +1,8 @@
 # @package reference
 # Spring-mass reference library (paper: "References"; tsloco/references, docs/references.md).
 # Passed as keyword arguments to tsloco.references.load_library(**cfg.reference).
-path: null          # library .npz; null = the packaged tsloco/data/references.npz
+library: default    # packaged library: default (effort-minimal gaits) | bouncing (the authors' bounce)
+path: null          # library .npz; null = the packaged library's file (tsloco/data/references.npz)
                     # (rebuild it with `python -m tsloco.references build [--out FILE]`)
 phi_ramp: 0.075     # width of φ's linear ramps, fraction of the gait cycle, centred on each
                     # touchdown and lift-off (0.075 = 20 % of a 0.3 s swing, authors' newer code)

@@ -30,9 +30,12 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from tsloco.references.library import (FORMAT_VERSION, N_CHANNELS, SLICES, PACKAGED,
+from tsloco.references.library import (FORMAT_VERSION, N_CHANNELS, SLICES, PACKAGED, library_path,
                                        table_hash)
-from tsloco.references.spring_mass import Gait, GaitOptimizer, SpringMassParams
+from tsloco.references.spring_mass import BOUNCING, Gait, GaitOptimizer, SpringMassParams
+
+# the model parameters of each packaged library (``python -m tsloco.references build --library``)
+LIBRARY_PARAMS = {"default": SpringMassParams(), "bouncing": BOUNCING}
 
 
 @dataclass(frozen=True)
@@ -190,7 +193,7 @@ def build_library(path: str | None = None, params: SpringMassParams = SpringMass
         gait_success=np.array([g.success for g in gaits]),
         meta=np.array(json.dumps(meta, sort_keys=True)), hash=np.array(h),
         format_version=np.array(FORMAT_VERSION))
-    path = path or PACKAGED
+    path = path or (library_path("bouncing") if params.bounces else PACKAGED)
     os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
     np.savez_compressed(path, **arrays)
     return dict(path=path, hash=h, seconds=time.time() - t0, optimize_seconds=t_opt,

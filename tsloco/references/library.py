@@ -25,8 +25,19 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-PACKAGED = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "data",
-                        "references.npz")
+_DATA = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "data")
+# The packaged libraries by name (``reference.library``): the effort-minimal gaits (default) and
+# gaits with the authors' CoM bounce and mid-stance unloading (bouncing; spring_mass.BOUNCING).
+LIBRARIES = {"default": os.path.join(_DATA, "references.npz"),
+             "bouncing": os.path.join(_DATA, "references_bouncing.npz")}
+PACKAGED = LIBRARIES["default"]
+
+
+def library_path(library: str = "default") -> str:
+    """The packaged file of a library name (clear error listing the names)."""
+    if library not in LIBRARIES:
+        raise ValueError(f"unknown reference library {library!r}; valid: {', '.join(LIBRARIES)}")
+    return LIBRARIES[library]
 FORMAT_VERSION = 1
 
 # channel layout of ``table`` (left foot before right in every per-leg group)
@@ -246,8 +257,9 @@ class ReferenceLibrary:
 
 def load_library(path: str | None = None, phi_ramp: float | None = None,
                  swing_height: float | None = None, robot_mass: float | None = None,
-                 gravity: float = 9.81) -> ReferenceLibrary:
-    """Load a reference library (the packaged ``tsloco/data/references.npz`` by default).
+                 gravity: float = 9.81, library: str = "default") -> ReferenceLibrary:
+    """Load a reference library: the file ``path``, else the packaged library named
+    ``library`` (``default``: ``tsloco/data/references.npz``; ``bouncing``).
 
     ``phi_ramp``: φ ramp width (cycle fraction; default: the file's, 0.075).
     ``swing_height``: swing-foot apex height (m; default: the file's, 0.15); a
@@ -255,10 +267,10 @@ def load_library(path: str | None = None, phi_ramp: float | None = None,
     by IK (about 10 s). ``robot_mass``: kg for scaling F_ref (default: the MuJoCo
     model's total mass, 33.3 kg; ``gravity`` is then taken from the model too).
     """
-    path = path or PACKAGED
+    path = path or library_path(library)
     if not os.path.exists(path):
         raise FileNotFoundError(f"reference library {path!r} not found; build it with "
-                                "`python -m tsloco.references build`")
+                                f"`python -m tsloco.references build --library {library}`")
     with np.load(path, allow_pickle=False) as f:
         data = {k: f[k] for k in f.files}
     if int(data.get("format_version", 0)) != FORMAT_VERSION:

@@ -76,19 +76,50 @@ class SpringMassParams:
     # T(v) = c0 + c1 v + c2 v², D(v) = d0 + d1 v  (D: double-support fraction of the cycle)
     period_coeffs: tuple[float, float, float] = (0.80, 0.008, -0.013)
     double_support_coeffs: tuple[float, float] = (0.26, -0.015)
+    # the bouncing library (reference=bouncing): a prescribed vertical excursion, polynomials in
+    # v of the CoM height at mid double support (its lowest) and at mid single stance (its
+    # highest), and the stance leg's force at mid single stance at most ``trough_force`` · mg.
+    # Empty / None: free (the effort-minimal default library).
+    com_bottom_coeffs: tuple[float, ...] = ()
+    com_top_coeffs: tuple[float, ...] = ()
+    trough_force: float | None = None
+
+    _BOUNCE_KEYS = ("com_bottom_coeffs", "com_top_coeffs", "trough_force")
 
     def to_dict(self) -> dict:
         d = asdict(self)
-        d["period_coeffs"] = list(self.period_coeffs)
-        d["double_support_coeffs"] = list(self.double_support_coeffs)
+        for k in ("period_coeffs", "double_support_coeffs", "com_bottom_coeffs", "com_top_coeffs"):
+            d[k] = list(d[k])
+        for k in self._BOUNCE_KEYS:  # unset: left out, so the default library's hash is as before
+            if not d[k] and d[k] != 0:
+                del d[k]
         return d
 
     @classmethod
     def from_dict(cls, d: dict) -> "SpringMassParams":
         d = dict(d)
-        d["period_coeffs"] = tuple(d["period_coeffs"])
-        d["double_support_coeffs"] = tuple(d["double_support_coeffs"])
+        for k in ("period_coeffs", "double_support_coeffs", "com_bottom_coeffs", "com_top_coeffs"):
+            if k in d:
+                d[k] = tuple(d[k])
         return cls(**d)
+
+    @property
+    def bounces(self) -> bool:
+        return bool(self.com_bottom_coeffs or self.com_top_coeffs or self.trough_force is not None)
+
+
+# The authors' CoM height ranges (cassie-facts.md, "The authors' gait library"): 0.84–0.92 m at
+# 0 m/s, 0.82–0.90 at 1.0, 0.80–0.85 at 2.0; the polynomials through those three points: bottom
+# 0.84 − 0.02 v, top 0.92 − 0.005 v − 0.015 v². Their per-foot force falls to ≈ 0 at mid single
+# stance: at most 5 % of the body weight here.
+BOUNCING = SpringMassParams(com_bottom_coeffs=(0.84, -0.02), com_top_coeffs=(0.92, -0.005, -0.015),
+                            trough_force=0.05)
+
+
+def com_height_targets(v: float, p: SpringMassParams) -> tuple[float | None, float | None]:
+    """(CoM height at mid double support, at mid single stance) prescribed at speed v, or None."""
+    poly = lambda c: float(sum(a * v ** i for i, a in enumerate(c))) if c else None  # noqa: E731
+    return poly(p.com_bottom_coeffs), poly(p.com_top_coeffs)
 
 
 def gait_timing(v: float, p: SpringMassParams) -> tuple[float, float]:
@@ -280,6 +311,18 @@ class GaitOptimizer:
             opti.subject_to(xd[1] == 0)
             opti.subject_to(xd[5] == 0)
             opti.subject_to(xd[6] == xd[7])
+        z_bottom, z_top = opti.parameter(), opti.parameter()  # the bouncing library's CoM excursion
+        if p.bounces:
+            if not p.time_symmetric:
+                raise ValueError("the prescribed bounce needs time_symmetric (its extremes are the mid nodes)")
+            if p.com_bottom_coeffs:
+                opti.subject_to(X[2, n1 + n2 // 2] == z_bottom)
+                opti.subject_to(X[2, :] >= z_bottom)
+            if p.com_top_coeffs:
+                opti.subject_to(X[2, n1 // 2] == z_top)
+                opti.subject_to(X[2, :] <= z_top)
+            if p.trough_force is not None:
+                opti.subject_to(force(X[:, n1 // 2], f_r, X[6, n1 // 2])[0] <= p.trough_force * mg)
         opti.subject_to(opti.bounded(-p.actuator_range, X[6:8, :], p.actuator_range))
         opti.subject_to(X[2, :] >= 0.3)
         opti.minimize(cost)
@@ -288,6 +331,7 @@ class GaitOptimizer:
         opti.solver("ipopt", {"print_time": False}, opts)
         self.opti, self.X, self.U, self.xf = opti, X, U, xf
         self.v, self.T, self.D, self.cost = v, T, D, cost
+        self.z_bottom, self.z_top = z_bottom, z_top
         self.N = N
 
     def initial_guess(self, v: float, bounce: float = 0.0):
@@ -323,6 +367,9 @@ class GaitOptimizer:
         opti.set_value(self.v, v)
         opti.set_value(self.T, T)
         opti.set_value(self.D, D)
+        zb, zt = com_height_targets(v, self.p)
+        opti.set_value(self.z_bottom, 0.0 if zb is None else zb)
+        opti.set_value(self.z_top, 0.0 if zt is None else zt)
         opti.set_initial(self.X, guess[0])
         opti.set_initial(self.U, guess[1])
         opti.set_initial(self.xf, guess[2])
