@@ -87,6 +87,7 @@ def test_bad_configuration_fails_before_any_run_directory(tmp_path, args, messag
     ("gains.kp_swing=abc", "gains.kp_swing must be a number or a list of numbers, got 'abc'"),
     ("gains.kp_swing=[1,2]", "gains.kp_swing must have 3 entries, got 2: [1.0, 2.0]"),  # plain numbers
     ("gains.kp_swing=[-1,2,3]", "gains.kp_swing must be finite and non-negative, got [-1.0, 2.0, 3.0]"),
+    ("reference.library=springy", "unknown reference.library 'springy'; valid: default, bouncing"),
 ])
 def test_a_bad_value_names_its_key_in_plain_numbers(override, message):
     """What the command line answers before anything is written (``validate_overrides``)."""

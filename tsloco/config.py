@@ -305,6 +305,11 @@ def build(cfg, reference: bool = True, table=None) -> Parts:
             raise ConfigError("train.save_interval must be >= 1")
         if cfg.train.get("update_threads") is not None and int(cfg.train.update_threads) < 1:
             raise ConfigError("train.update_threads must be >= 1 or null (= env.workers)")
+        library = (_plain(cfg.get("reference")) or {}).get("library", "default")
+        from tsloco.references.library import LIBRARIES
+
+        if library not in LIBRARIES:
+            raise ConfigError(f"unknown reference.library {library!r}; valid: {', '.join(LIBRARIES)}")
         if not math.isfinite(float(cfg.action.log_std)):
             raise ConfigError("action.log_std must be finite")
         if len(np.atleast_1d(_plain(cfg.action.scale))) not in (1, ACT_DIM):
