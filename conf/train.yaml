@@ -6,6 +6,7 @@ defaults:
   - reference: default
   - ppo: paper
   - sim: floor
+  - randomize: none
   - _self_
 
 seed: 0

@@ -107,3 +107,86 @@ def test_floor_friction_bounds_the_contact_forces(tmp_path):
 
     with pytest.raises(ValueError, match="sim.floor_friction must be > 0"):
         SimVariant("floor", floor_friction=0.0)
+
+
+def _env(overrides, seed=5):
+    from tsloco.config import compose, make_env
+
+    return make_env(compose("train", ["reference=standing", "env.num_envs=4", "env.workers=1", *overrides]),
+                    seed=seed)
+
+
+def _run(env, steps):
+    qpos = []
+    for _ in range(steps):
+        env.step_numpy(np.zeros((env.num_envs, 10)))
+        qpos.append(np.array([d.qpos.copy() for d in env.loop.datas]))
+    return np.array(qpos)
+
+
+def test_randomize_none_is_the_environment_without_it():
+    """``randomize=none`` draws nothing: the same trajectories as an environment built with no
+    randomization at all (bit for bit), and no push column in the stats."""
+    from tsloco.config import build, compose
+
+    cfg = compose("train", ["reference=standing", "env.num_envs=4", "env.workers=1"])
+    parts = build(cfg)
+    assert parts.randomize.name == "none" and not parts.randomize.pushes
+    a = parts.make_env(seed=5)
+    parts.randomize = None
+    b = parts.make_env(seed=5)
+    assert a.pushes is None and "pushes" not in a.stats
+    np.testing.assert_array_equal(_run(a, 12), _run(b, 12))
+
+
+def test_randomize_push_pushes_each_episode_once_from_its_own_stream():
+    """``randomize=push``: the episodes' own draws are those of ``none`` (the trajectories are
+    bitwise the same until a push begins), each simulation is pushed once per episode, within
+    the window and the magnitude bound, horizontally, for the push's whole steps."""
+    window = ["randomize=push", "randomize.push_time=[0.05,0.2]", "randomize.push_force_max=150"]
+    plain, pushed = _env([]), _env(window)
+    P = pushed.pushes
+    assert P is not None and P.n_steps == 4 and P.first == (2, 8)
+    start = P.start.copy()
+    assert np.all((start >= 2) & (start <= 8))
+    mags = np.linalg.norm(P.force_heading, axis=1)
+    assert np.all(mags <= 150) and np.all(P.force_heading[:, 2] == 0)
+    np.testing.assert_array_equal(plain.loop.speed, pushed.loop.speed)  # the episode draws are unchanged
+    a, b = _run(plain, 14), _run(pushed, 14)
+    for e in range(4):
+        k = start[e]  # qpos after step k-1 is the state before the push
+        np.testing.assert_array_equal(a[:k, e], b[:k, e])
+        assert np.abs(a[k:, e] - b[k:, e]).max() > 0
+    assert pushed.stats["pushes"] == 4
+    again = _env(window)
+    np.testing.assert_array_equal(again.pushes.start, start)  # seeded
+    np.testing.assert_array_equal(again.pushes.force_heading, P.force_heading)
+    for d in pushed.loop.datas:  # after the pushes: nothing applied
+        assert not d.xfrc_applied.any()
+
+
+def test_training_with_pushes_counts_them_in_metrics(tmp_path):
+    import csv
+    import subprocess
+    import sys
+
+    run = tmp_path / "run"
+    r = subprocess.run([sys.executable, "-m", "tsloco.train", "env.num_envs=2", "env.workers=1",
+                        "ppo.samples_per_iteration=40", "ppo.minibatch_size=20", "train.iterations=1",
+                        "reference=standing", "randomize=push", "randomize.push_time=[0,0.1]",
+                        f"hydra.run.dir={run}"], capture_output=True, text=True, timeout=600, cwd=tmp_path)
+    assert r.returncode == 0, r.stderr[-2000:]
+    rows = list(csv.DictReader(open(run / "metrics.csv")))
+    assert int(rows[0]["pushes"]) >= 2  # every env's first episode is pushed within its first 5 steps
+    import yaml
+
+    assert yaml.safe_load(open(run / ".hydra" / "config.yaml"))["randomize"]["name"] == "push"
+    from tsloco.eval import run_eval
+
+    df, out = run_eval(checkpoint=run, speeds=[0.5], seconds=0.5, rerun=False, out_dir=str(tmp_path / "ev"))
+    assert (df[["push_x", "push_y", "push_z"]] == 0).all().all()  # an evaluation pushes only with perturb.*
+    assert yaml.safe_load(open(os.path.join(out, "eval.yaml")))["config"]["randomize"]["name"] == "none"
+    with pytest.raises(ValueError, match="randomize.push_force_max must be >= 0"):
+        from tsloco.env.randomize import RandomizeConfig
+
+        RandomizeConfig(name="push", push_force_max=-1)

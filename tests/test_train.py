@@ -314,3 +314,28 @@ def test_metrics_truncate_drops_later_repeated_and_half_written_rows(tmp_path):
     path.write_text("iteration,samples,mean_reward\n1,40,1.0\n2,80,2.0\n2,80,2.0\n3,120,3.0\n4,16")
     assert MetricsCSV(str(path)).truncate(3) == (5, 3)
     assert path.read_text().splitlines() == ["iteration,samples,mean_reward", "1,40,1.0", "2,80,2.0", "3,120,3.0"]
+
+
+def test_metrics_a_row_with_new_columns_extends_the_header(tmp_path):
+    from tsloco.training.run_files import MetricsCSV
+
+    path = tmp_path / "metrics.csv"
+    m = MetricsCSV(str(path))
+    m.write({"iteration": 1, "samples": 40})
+    MetricsCSV(str(path)).write({"iteration": 2, "samples": 80, "pushes": 3})  # a resume with pushes on
+    assert path.read_text().splitlines() == ["iteration,samples,pushes", "1,40,", "2,80,3"]
+
+
+def test_resume_may_switch_on_pushes(tmp_path):
+    """``resume=<run> randomize=push``: a curriculum change, recorded like a learning-rate change;
+    the resumed iterations count their pushes."""
+    import json
+
+    run = tmp_path / "run"
+    _train([*TINY, f"hydra.run.dir={run}"], tmp_path)
+    _train([f"resume={run}", "train.iterations=1", "randomize=push", "randomize.push_time=[0,0.1]"], tmp_path)
+    rows = _rows(run)
+    assert [r["iteration"] for r in rows] == ["1", "2"] and rows[0]["pushes"] == "" and int(rows[1]["pushes"]) >= 2
+    man = json.load(open(run / "manifest.json"))
+    changed = {k for r in man["resumes"] for k in r.get("changed", r)}
+    assert "randomize.name" in changed, man["resumes"]

@@ -24,6 +24,7 @@ from tsloco.sim.actuator import ActuatorConfig
 from tsloco.control.gains import Gains
 from tsloco.defaults import CONF_DIR
 from tsloco.env.cassie_env import ACT_DIM, CassieVecEnv, EnvConfig
+from tsloco.env.randomize import RandomizeConfig
 from tsloco.env.rewards import RewardConfig
 from tsloco.sim.batch import ACTIONS
 from tsloco.robot.model import SimVariant
@@ -279,12 +280,13 @@ class Parts:
     ppo: dict  # rsl-rl OnPolicyRunner train_cfg (ppo_config)
     seed: int
     reference: object | None  # RefTable; None from validate (nothing loaded)
+    randomize: RandomizeConfig = None  # randomize=none (the paper) unless chosen
 
     def make_env(self, seed: int | None = None) -> CassieVecEnv:
         if self.reference is None:
             raise ValueError("these parts were built without their reference (validate); use build(cfg)")
         return CassieVecEnv(self.action, self.reference, self.env, self.gains, self.reward, self.variant,
-                            self.actuator, seed=self.seed if seed is None else int(seed))
+                            self.actuator, seed=self.seed if seed is None else int(seed), randomize=self.randomize)
 
 
 def build(cfg, reference: bool = True, table=None) -> Parts:
@@ -299,6 +301,8 @@ def build(cfg, reference: bool = True, table=None) -> Parts:
         reward_cfg = RewardConfig.from_config(_plain(cfg.reward))
         variant, actuator = sim_variant(cfg)
         ppo = ppo_config(cfg, env_cfg.num_envs)
+        r = _plain(cfg.get("randomize")) or {}  # runs saved before the group: none
+        randomize = RandomizeConfig(**{**r, "push_time": tuple(r.get("push_time", (0.5, 3.0)))})
         if int(cfg.train.iterations) < 0:
             raise ConfigError("train.iterations must be >= 0")
         if int(cfg.train.save_interval) < 1:
@@ -326,7 +330,7 @@ def build(cfg, reference: bool = True, table=None) -> Parts:
     if reference and table is None:
         table = reference_table(cfg)
     return Parts(cfg.action.name, env_cfg, gains, reward_cfg, variant, actuator, ppo, int(cfg.seed),
-                 table if reference else None)
+                 table if reference else None, randomize)
 
 
 def validate(cfg) -> None:

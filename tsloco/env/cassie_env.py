@@ -95,7 +95,7 @@ class CassieVecEnv(VecEnv):
     def __init__(self, action: str, reference: RefTable, cfg: EnvConfig | None = None,
                  gains: Gains | None = None, reward: RewardConfig | None = None,
                  sim: SimVariant | str = "floor", actuator: ActuatorConfig | None = None,
-                 seed: int = 0, device: str = "cpu"):
+                 seed: int = 0, device: str = "cpu", randomize=None):
         if action not in ACTIONS:
             raise ValueError(f"unknown action space {action!r}; valid: {', '.join(ACTIONS)}")
         self.action = action
@@ -115,6 +115,12 @@ class CassieVecEnv(VecEnv):
         self.last_terms: dict[str, np.ndarray] = {}
         self.last_features = np.zeros((self.num_envs, tick_sums.N_FEATURES))
         self.stats = dict(episodes=0, terminated=0, falls=0, tilted=0, nan_actions=0, diverged=0, timeouts=0)
+        self.pushes = None  # randomize=push: tsloco.env.randomize.EpisodePushes
+        if randomize is not None and randomize.pushes:
+            from tsloco.env.randomize import EpisodePushes
+
+            self.pushes = EpisodePushes(randomize, self.loop, seed, TICKS * TICK_DT)
+            self.stats["pushes"] = 0
         self._reset_envs(np.arange(self.num_envs))
         self._obs = self._observe()
 
@@ -132,6 +138,8 @@ class CassieVecEnv(VecEnv):
             noise[j] = self.init.draw(self.rng)
         self.init.reset_envs(self.loop, envs, sp, ph, noise)
         self.loop.restart(envs, sp, ph)
+        if self.pushes is not None:
+            self.pushes.draw(envs)
         self.episode_length_buf[torch.as_tensor(envs)] = 0
         self.prev_action[envs] = 0.0
 
@@ -160,6 +168,8 @@ class CassieVecEnv(VecEnv):
         """One policy step on numpy arrays: (obs, reward, terminated, time_out, info)."""
         a, bad = sanitize_actions(actions, self.num_envs)
         reward_cfg = self.reward_cfg
+        if self.pushes is not None:
+            self.stats["pushes"] += self.pushes.apply(self.episode_length_buf.numpy())
         self.loop.run(self.cfg.action_scale * a, TICKS, swing_height=reward_cfg.swing_height,
                       swing_vel_weight=reward_cfg.swing_velocity_weight)
         feat = self.loop.features.copy()

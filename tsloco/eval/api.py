@@ -148,6 +148,7 @@ def run_config(cfg, run: Run | None = None):
         base.env.init_base_vel_std = [0.0] * 6
     if cfg.get("init_joint_vel") is not None:
         base.env.init_joint_vel = cfg.init_joint_vel
+    base.randomize = OmegaConf.create({"name": "none"})  # no training randomization: pushes are perturb.*
     try:
         validate(base)
     except ConfigError as exc:

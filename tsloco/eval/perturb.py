@@ -19,10 +19,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from tsloco.env.cassie_env import TICK_DT, TICKS
-from tsloco.env.observation import base_pose
-from tsloco.robot.state import heading_rotation
+from tsloco.env.randomize import heading_forces_to_world, pelvis_body, set_pelvis_forces
 
-PELVIS = "cassie-pelvis"
 STEP_DT = TICKS * TICK_DT  # s, one policy step
 
 
@@ -76,21 +74,17 @@ class PushApplier:
 
     def __init__(self, loop, push: Push):
         self.loop, self.push = loop, push
-        self.body = loop.m.body(PELVIS).id
+        self.body = pelvis_body(loop)
         self.world_force = np.zeros((loop.n, 3))  # fixed at the push's start, per simulation
 
     def before_step(self, step: int, alive: np.ndarray) -> np.ndarray:
         """Apply the force of policy step ``step`` to the ``alive`` simulations (zero on the
         others); returns the world-frame force of each simulation during this step (N, 3)."""
-        if step == self.push.first_step:
-            R = heading_rotation(base_pose(self.loop)[:, 3:7])  # W <- H at the push's start
-            self.world_force = R @ np.asarray(self.push.force)
+        if step == self.push.first_step:  # W <- H at the push's start
+            self.world_force = heading_forces_to_world(self.loop, np.tile(self.push.force, (self.loop.n, 1)))
         force = self.world_force * (self.push.active(step) & alive)[:, None]
-        for e, d in enumerate(self.loop.datas):
-            d.xfrc_applied[self.body, :3] = force[e]
-            d.xfrc_applied[self.body, 3:] = 0.0
+        set_pelvis_forces(self.loop, self.body, force)
         return force
 
     def clear(self) -> None:
-        for d in self.loop.datas:
-            d.xfrc_applied[self.body] = 0.0
+        set_pelvis_forces(self.loop, self.body, np.zeros((self.loop.n, 3)))

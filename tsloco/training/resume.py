@@ -27,10 +27,12 @@ RESUME_KEYS = ("train.iterations", "train.save_every_min", "train.save_interval"
                "train.update_threads",
                "env.workers", "ppo.learning_rate", "ppo.schedule", "ppo.learning_rate_steps", "env.init_joint_vel",
                "env.max_tilt_deg", "gains.xd_ref_swing",
+               "randomize.name", "randomize.push_force_max", "randomize.push_duration", "randomize.push_time",
                "log.rerun_rollout_every", "log.rerun_rollout_speed", "log.rerun_hz")
-# changes to the learning itself (a step-size schedule, a curriculum): recorded
+# changes to the learning itself (a step-size schedule, a curriculum, randomization): recorded
 RECIPE_KEYS = ("ppo.learning_rate", "ppo.schedule", "ppo.learning_rate_steps", "env.init_joint_vel",
-               "env.max_tilt_deg", "gains.xd_ref_swing")
+               "env.max_tilt_deg", "gains.xd_ref_swing",
+               "randomize.name", "randomize.push_force_max", "randomize.push_duration", "randomize.push_time")
 
 
 def override_keys(overrides) -> list[str]:
@@ -112,6 +114,11 @@ def applied_value(cfg: DictConfig, key: str):
         return value if isinstance(value, str) or value is None else [float(v) for v in value]
     if key == "ppo.learning_rate_steps":
         return []
+    if group == "randomize":  # runs saved before the group: randomize=none
+        from tsloco.env.randomize import RandomizeConfig
+
+        value = getattr(RandomizeConfig(), name, None)
+        return list(value) if isinstance(value, tuple) else value
     return None
 
 

@@ -37,7 +37,8 @@ def atomic_torch_save(obj, path: str) -> None:
 
 
 class MetricsCSV:
-    """metrics.csv with a fixed column set; appends (resume) keep the header."""
+    """metrics.csv; appends (resume) keep the header, and a row with new columns (a resume
+    that switches on ``randomize=push``, say) extends it, the earlier rows left empty there."""
 
     def __init__(self, path: str):
         self.path = path
@@ -50,6 +51,8 @@ class MetricsCSV:
         new = self.fields is None
         if new:
             self.fields = list(row)
+        elif any(k not in self.fields for k in row):
+            self._extend([k for k in row if k not in self.fields])
         with open(self.path, "a", newline="") as f:
             w = csv.DictWriter(f, fieldnames=self.fields, extrasaction="ignore")
             if new:
@@ -57,6 +60,18 @@ class MetricsCSV:
             w.writerow(row)
             f.flush()
             os.fsync(f.fileno())
+
+    def _extend(self, columns: list[str]) -> None:
+        """Rewrite the file atomically with ``columns`` appended to the header."""
+        with open(self.path, newline="") as f:
+            rows = list(csv.reader(f))[1:]
+        self.fields = self.fields + columns
+        tmp = self.path + ".tmp"
+        with open(tmp, "w", newline="") as f:
+            w = csv.writer(f)
+            w.writerow(self.fields)
+            w.writerows(r + [""] * len(columns) for r in rows)
+        os.replace(tmp, self.path)
 
     def truncate(self, iteration: int) -> tuple[int, int]:
         """Keep the rows up to ``iteration`` (a checkpoint's); drop later, repeated and

@@ -230,6 +230,8 @@ class TslocoRunner(OnPolicyRunner):
                        **{f"loss_{k}": float(v) for k, v in loss.items()},
                        "action_std": float(alg.get_policy().output_std.mean()),
                        "learning_rate": float(alg.learning_rate)}
+                if "pushes" in env.stats:  # randomize=push: pushes begun in this iteration
+                    row["pushes"] = env.stats["pushes"] - stats0.get("pushes", 0)
                 self._defer = True  # the row and the state saved on interruption stay in step
                 self.metrics.write(row)
                 self._completed = copy.deepcopy(self.state())

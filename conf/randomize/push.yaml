@@ -1,0 +1,10 @@
+# @package randomize
+# Random pushes in training (tsloco/env/randomize.py): every episode of every simulation gets one
+# push on the pelvis, its start uniform in push_time, its magnitude uniform in [0, push_force_max],
+# its direction uniform in the heading frame's horizontal plane. 200 N x 0.1 s = 20 N s, about
+# 0.6 m/s on Cassie's 33 kg; legged_gym pushes up to 1 m/s.
+#   python -m tsloco.train +experiment=walk randomize=push action=task
+name: push
+push_force_max: 200.0  # N
+push_duration: 0.1     # s
+push_time: [0.5, 3.0]  # s after an episode's start (episodes last 3.75 s)
