@@ -1,0 +1,3 @@
+- +experiment=ablate_orient_ref
+- action=task
+- seed=0

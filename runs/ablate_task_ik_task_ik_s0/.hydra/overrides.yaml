@@ -1,0 +1,2 @@
+- +experiment=ablate_task_ik
+- seed=0
