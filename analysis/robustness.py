@@ -41,7 +41,6 @@ if __package__ in (None, ""):
 from analysis.common import AnalysisError, cli, out_dir, parse_floats, save_figure, to_heading, write_json  # noqa: E402
 
 DIRECTIONS = {"forward": (1.0, 0.0), "backward": (-1.0, 0.0), "left": (0.0, 1.0), "right": (0.0, -1.0)}
-STEP_DT = 0.025  # s, one policy step
 VARY_EVAL_KEYS = ("init_noise", "init_joint_vel", "stochastic")
 
 
@@ -113,6 +112,8 @@ def _vary(text: str | None) -> tuple[str | None, list[str]]:
 def episode_metrics(df: pd.DataFrame, tol: float, push_start: float, push_end: float) -> pd.DataFrame:
     """One row per episode of a rollout table with its push: fell, phase at the push,
     speed changes, recovery time and speed error after the push."""
+    from tsloco.eval.perturb import STEP_DT
+
     rows = []
     for ep, g in df.groupby("episode", sort=True):
         t = g["t"].to_numpy()
@@ -159,12 +160,14 @@ def run(a):
     from tqdm import tqdm
 
     from tsloco.eval import EvalError, run_eval
+    from tsloco.eval.perturb import STEP_DT, Push
 
     speeds, pushes, phases, (vary_key, vary_values) = _sweep(a)
     specs = [_policy_spec(p, a.action) for p in a.policy]
     out = out_dir(a.out, "robustness")
-    push_start = np.ceil(a.push_time / STEP_DT - 1e-9) * STEP_DT  # as tsloco.eval.perturb.Push
-    push_end = push_start + max(1, round(a.duration / STEP_DT)) * STEP_DT
+    window = Push((1.0, 0.0, 0.0), a.push_time, a.duration)  # the steps every push of the sweep acts on
+    push_start = window.first_step * STEP_DT
+    push_end = push_start + window.n_steps * STEP_DT
     rows = []
     jobs = [(s, v, f, d, ph) for s in specs for v in vary_values for f, d in pushes for ph in phases]
     for spec, value, force, direction, phase in tqdm(jobs, desc="robustness", unit="eval"):
@@ -183,7 +186,7 @@ def run(a):
         m = episode_metrics(df, a.tol, push_start, push_end)
         rows.append(m.assign(policy=spec["label"], vary=vary_key or "", value=value or "", force_N=force,
                              direction=direction, phase0=phase,
-                             impulse_Ns=force * max(1, round(a.duration / STEP_DT)) * STEP_DT))
+                             impulse_Ns=force * window.n_steps * STEP_DT))
     eps = pd.concat(rows, ignore_index=True)
     eps.to_csv(os.path.join(out, "episodes.csv"), index=False)
     summary = (eps.groupby(["policy", "vary", "value", "force_N", "direction"], sort=False)
