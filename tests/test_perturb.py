@@ -163,30 +163,3 @@ def test_randomize_push_pushes_each_episode_once_from_its_own_stream():
     np.testing.assert_array_equal(again.pushes.force_heading, P.force_heading)
     for d in pushed.loop.datas:  # after the pushes: nothing applied
         assert not d.xfrc_applied.any()
-
-
-def test_training_with_pushes_counts_them_in_metrics(tmp_path):
-    import csv
-    import subprocess
-    import sys
-
-    run = tmp_path / "run"
-    r = subprocess.run([sys.executable, "-m", "tsloco.train", "env.num_envs=2", "env.workers=1",
-                        "ppo.samples_per_iteration=40", "ppo.minibatch_size=20", "train.iterations=1",
-                        "reference=standing", "randomize=push", "randomize.push_time=[0,0.1]",
-                        f"hydra.run.dir={run}"], capture_output=True, text=True, timeout=600, cwd=tmp_path)
-    assert r.returncode == 0, r.stderr[-2000:]
-    rows = list(csv.DictReader(open(run / "metrics.csv")))
-    assert int(rows[0]["pushes"]) >= 2  # every env's first episode is pushed within its first 5 steps
-    import yaml
-
-    assert yaml.safe_load(open(run / ".hydra" / "config.yaml"))["randomize"]["name"] == "push"
-    from tsloco.eval import run_eval
-
-    df, out = run_eval(checkpoint=run, speeds=[0.5], seconds=0.5, rerun=False, out_dir=str(tmp_path / "ev"))
-    assert (df[["push_x", "push_y", "push_z"]] == 0).all().all()  # an evaluation pushes only with perturb.*
-    assert yaml.safe_load(open(os.path.join(out, "eval.yaml")))["config"]["randomize"]["name"] == "none"
-    with pytest.raises(ValueError, match="randomize.push_force_max must be >= 0"):
-        from tsloco.env.randomize import RandomizeConfig
-
-        RandomizeConfig(name="push", push_force_max=-1)

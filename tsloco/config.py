@@ -302,7 +302,7 @@ def build(cfg, reference: bool = True, table=None) -> Parts:
         variant, actuator = sim_variant(cfg)
         ppo = ppo_config(cfg, env_cfg.num_envs)
         r = _plain(cfg.get("randomize")) or {}  # runs saved before the group: none
-        randomize = RandomizeConfig(**{**r, "push_time": tuple(r.get("push_time", (0.5, 3.0)))})
+        randomize = RandomizeConfig.from_config(r)
         if int(cfg.train.iterations) < 0:
             raise ConfigError("train.iterations must be >= 0")
         if int(cfg.train.save_interval) < 1:

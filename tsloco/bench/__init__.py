@@ -8,7 +8,9 @@ state, so states and contacts match (the replay's final state is checked). The t
 are timed alternately, ``--reps`` pairs; ``<action>_ratio`` is the median over pairs
 of bare ÷ controlled time on that same trajectory (robust to this machine's speed
 drifting between seconds), the steps/s figures the best of each. Task space runs in
-the pelvis frame, training's default ``action.frame``. The Pinocchio backend
+the pelvis frame, training's default ``action.frame``. ``task_dynamics_ratio``: the same
+with ``randomize=dynamics``'s loop (each simulation its own model, the controller's mass
+matrix from a nominal ``mjData`` fed the estimated state every tick). The Pinocchio backend
 (the hardware path: Python per tick) and all-core throughput of the batched loop
 in the training configuration are reported too.
 
@@ -64,6 +66,12 @@ def run(reps: int = 5, envs: int = 32, threads: int | None = None, train: bool =
         out[f"{action}_ratio"] = r["ratio"]
         out[f"{action}_steps_per_s_all_cores"] = all_cores_steps_per_s(action, envs, threads, reps)
         if action == "task":
+            # randomize=dynamics's loop: each simulation its own model, the controller's the nominal one
+            # (copies of it here: the same trajectory, the cost of the second mjData per tick)
+            dyn = BatchLoop(1, action, threads=1, frame=FRAME)
+            dyn.own_models(controller_nominal=True)
+            rd = controlled_vs_bare(dyn, reps)
+            out["task_dynamics_steps_per_s"], out["task_dynamics_ratio"] = rd["controlled"], rd["ratio"]
             bare_timer = bare_all_cores_timer(loop, r["ctrl"], envs, threads)
             out["bare_all_cores_steps_per_s"] = max(bare_timer() for _ in range(reps))
     out["bare_steps_per_s"] = out["bare_task_trajectory_steps_per_s"]
@@ -144,6 +152,9 @@ def print_tables(res: dict, train_workers=()) -> None:
         tab.add_column(col)
     tab.add_row("bare MuJoCo (rollout, task trajectory)", f"{res['bare_task_trajectory_steps_per_s']:.0f}", "1")
     tab.add_row("task space, MuJoCo backend (compiled loop)", f"{res['task_steps_per_s']:.0f}", f"{res['task_ratio']:.2f}")
+    if "task_dynamics_ratio" in res:
+        tab.add_row("task space, randomize=dynamics (own models, nominal controller model)",
+                    f"{res['task_dynamics_steps_per_s']:.0f}", f"{res['task_dynamics_ratio']:.2f}")
     tab.add_row("bare MuJoCo (rollout, joint trajectory)", f"{res['bare_joint_trajectory_steps_per_s']:.0f}", "1")
     tab.add_row("joint PD (compiled loop)", f"{res['joint_steps_per_s']:.0f}", f"{res['joint_ratio']:.2f}")
     bare = res["bare_steps_per_s"]

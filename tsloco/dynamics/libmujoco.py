@@ -47,6 +47,8 @@ def profiler_timers(on: bool) -> None:
 mj_step1 = types.ExternalFunction("mj_step1", types.void(types.intp, types.intp))
 mj_step2 = types.ExternalFunction("mj_step2", types.void(types.intp, types.intp))
 mj_kinematics = types.ExternalFunction("mj_kinematics", types.void(types.intp, types.intp))
+mj_comPos = types.ExternalFunction("mj_comPos", types.void(types.intp, types.intp))
+mj_crb = types.ExternalFunction("mj_crb", types.void(types.intp, types.intp))
 mj_forward = types.ExternalFunction("mj_forward", types.void(types.intp, types.intp))
 mj_resetDataKeyframe = types.ExternalFunction("mj_resetDataKeyframe", types.void(types.intp, types.intp, types.intc))
 # mj_objectVelocity(m, d, objtype, objid, res[6], flg_local)

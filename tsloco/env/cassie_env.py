@@ -116,11 +116,16 @@ class CassieVecEnv(VecEnv):
         self.last_features = np.zeros((self.num_envs, tick_sums.N_FEATURES))
         self.stats = dict(episodes=0, terminated=0, falls=0, tilted=0, nan_actions=0, diverged=0, timeouts=0)
         self.pushes = None  # randomize=push: tsloco.env.randomize.EpisodePushes
+        self.dynamics = None  # randomize=dynamics: tsloco.env.randomize.EpisodeDynamics
         if randomize is not None and randomize.pushes:
             from tsloco.env.randomize import EpisodePushes
 
             self.pushes = EpisodePushes(randomize, self.loop, seed, TICKS * TICK_DT)
             self.stats["pushes"] = 0
+        if randomize is not None and randomize.dynamics:
+            from tsloco.env.randomize import EpisodeDynamics
+
+            self.dynamics = EpisodeDynamics(randomize, self.loop, seed)
         self._reset_envs(np.arange(self.num_envs))
         self._obs = self._observe()
 
@@ -128,7 +133,8 @@ class CassieVecEnv(VecEnv):
     def _reset_envs(self, envs, speeds=None, phases=None) -> None:
         """New episodes for the simulations ``envs``: per env, in order, a commanded speed,
         a phase (each uniform unless given) and the base-velocity disturbance are drawn;
-        then all their initial states are written at once (compiled, in parallel)."""
+        then (``randomize``) their dynamics and pushes from their own streams, and all their
+        initial states are written at once (compiled, in parallel)."""
         lo, hi = self.cfg.speed_range
         envs = np.asarray(envs, np.int64)
         sp, ph, noise = np.empty(len(envs)), np.empty(len(envs)), np.empty((len(envs), 6))
@@ -136,6 +142,8 @@ class CassieVecEnv(VecEnv):
             sp[j] = self.rng.uniform(lo, hi) if speeds is None else float(speeds[j])
             ph[j] = self.rng.uniform(0.0, 1.0) if phases is None else float(phases[j])
             noise[j] = self.init.draw(self.rng)
+        if self.dynamics is not None:  # before the initial states: their mj_forward uses the new models
+            self.dynamics.draw(envs)
         self.init.reset_envs(self.loop, envs, sp, ph, noise)
         self.loop.restart(envs, sp, ph)
         if self.pushes is not None:

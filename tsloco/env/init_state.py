@@ -116,17 +116,17 @@ def initial_state_into(m_ptr, d_ptr, f, dims, speed, phase, noise, a, lay, w, ro
 
 
 @njit(parallel=True, cache=True)
-def reset_envs_into(m_ptr, data, fields, dims, envs, speeds, phases, noise, a, lay, worst):
+def reset_envs_into(models, data, fields, dims, envs, speeds, phases, noise, a, lay, worst):
     """:func:`initial_state_into` then ``mj_forward`` for the simulations ``envs`` (their
-    mjData ``data[e]``, field addresses ``fields[e]``), in parallel; ``speeds``, ``phases``
+    own mjModel ``models[e]``, mjData ``data[e]``, field addresses ``fields[e]``), in parallel; ``speeds``, ``phases``
     (len(envs),), ``noise`` (len(envs), 6); the residuals left go into ``worst``."""
     for j in prange(envs.shape[0]):
         e = envs[j]
         w = closure_work(lay, dims[NV])
         row = np.empty(a.table.shape[2])
-        worst[j] = initial_state_into(m_ptr, data[e], fields[e], dims, speeds[j], phases[j], noise[j], a, lay, w,
-                                      row)
-        mj_forward(m_ptr, data[e])
+        worst[j] = initial_state_into(models[e], data[e], fields[e], dims, speeds[j], phases[j], noise[j], a, lay,
+                                      w, row)
+        mj_forward(models[e], data[e])
 
 
 class InitialStates:
@@ -172,7 +172,7 @@ class InitialStates:
         envs = np.asarray(envs, np.int64)
         worst = np.empty(len(envs))
         loop.use_threads()
-        reset_envs_into(loop.sims.model, loop.sims.data, loop.sims.fields, loop.sims.dims, envs,
+        reset_envs_into(loop.sims.models, loop.sims.data, loop.sims.fields, loop.sims.dims, envs,
                         np.asarray(speeds, float), np.asarray(phases, float), np.asarray(noise, float).reshape(-1, 6),
                         self.arrays, self.layout, worst)
         check_closed(worst.max(initial=0.0), TOL)

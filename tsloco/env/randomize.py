@@ -1,18 +1,27 @@
-"""Randomization in training (config group ``randomize``): random pushes on the pelvis.
+"""Randomization in training (config group ``randomize``): random pushes on the pelvis and
+per-simulation dynamics.
 
 ``randomize=none`` (the default, the paper) draws and applies nothing: the environment's
-random stream and every trajectory are those without this module. ``randomize=push``
-gives every episode of every simulation one push on the pelvis's centre of mass
-(MuJoCo's ``xfrc_applied``), drawn when the episode starts from its own seeded stream:
-its start uniform over the policy steps in ``push_time`` (s after the episode's start),
-its magnitude uniform in [0, ``push_force_max``] N, its direction uniform in the
-horizontal plane of the robot's heading frame at the push's start; it lasts
-``push_duration`` s (whole 25 ms policy steps). The controller never sees it.
+random stream and every trajectory are those without this module (bit for bit:
+``tests/test_randomize.py`` replays golden trajectories).
 
-Dynamics randomization (masses, damping, friction, delay per simulation) is not here:
-the 2 kHz loop shares one ``MjModel`` between its simulations, and the MuJoCo fast path
-of the controller reads its mass matrix and passive forces from the simulation, so a
-per-simulation model change would also be known to the controller.
+Pushes (``push``, ``dynamics_push``): every episode of every simulation gets one push on
+the pelvis's centre of mass (MuJoCo's ``xfrc_applied``), drawn when the episode starts
+from its own seeded stream: its start uniform over the policy steps in ``push_time`` (s
+after the episode's start), its magnitude uniform in [0, ``push_force_max``] N, its
+direction uniform in the horizontal plane of the robot's heading frame at the push's
+start; it lasts ``push_duration`` s (whole 25 ms policy steps). The controller never sees it.
+
+Dynamics (``dynamics``, ``dynamics_push``): every episode of every simulation draws, from
+another seeded stream, a scale per body for its mass and inertia (``mass_scale``), a scale
+per joint for its damping (``damping_scale``), the floor's sliding friction
+(``floor_friction``; the floor then has contact priority, so its value is the contact's)
+and the actuator delay in 2 kHz ticks (``delay_ticks``), each uniform in its range. Each
+simulation has its own ``MjModel`` (:meth:`tsloco.sim.batch.BatchLoop.own_models`); after
+a mass change ``mj_setConst`` recomputes the model's derived constants (subtree masses,
+…). The controller keeps the nominal model: with masses randomized it reads its mass
+matrix and centres of mass from a nominal ``mjData`` fed the estimated state, so what it
+knows is what a robot's controller knows, the nominal model.
 
 The same pelvis-force helpers serve ``tsloco.eval``'s deterministic pushes
 (:mod:`tsloco.eval.perturb`).
@@ -28,7 +37,23 @@ import numpy as np
 from tsloco.robot.state import heading_rotation
 
 PELVIS = "cassie-pelvis"
-RANDOMIZE = ("none", "push")
+RANDOMIZE = ("none", "push", "dynamics", "dynamics_push")
+NOMINAL = {"mass_scale": (1.0, 1.0), "damping_scale": (1.0, 1.0), "floor_friction": None, "delay_ticks": None}
+
+
+def _range(name: str, value, low: float = 0.0, integer: bool = False):
+    """``[lo, hi]`` of ``randomize.<name>`` checked (lo <= hi, lo >= ``low``), or None."""
+    if value is None:
+        return None
+    try:
+        lo, hi = (float(v) for v in value)
+    except (TypeError, ValueError):
+        raise ValueError(f"randomize.{name} must be [low, high], got {value!r}") from None
+    if not (math.isfinite(lo) and math.isfinite(hi) and low <= lo <= hi):
+        raise ValueError(f"randomize.{name} must be [low, high] with {low:g} <= low <= high, got {list(value)}")
+    if integer and (lo != int(lo) or hi != int(hi)):
+        raise ValueError(f"randomize.{name} must be whole ticks, got {list(value)}")
+    return (int(lo), int(hi)) if integer else (lo, hi)
 
 
 @dataclass
@@ -39,6 +64,10 @@ class RandomizeConfig:
     push_force_max: float = 0.0  # N; 0 = no pushes
     push_duration: float = 0.1  # s
     push_time: tuple = (0.5, 3.0)  # s after the episode's start: where a push may begin
+    mass_scale: tuple = (1.0, 1.0)  # per body, mass and inertia
+    damping_scale: tuple = (1.0, 1.0)  # per joint
+    floor_friction: tuple | None = None  # the floor's sliding friction; None = the model's
+    delay_ticks: tuple | None = None  # actuator delay (2 kHz ticks); None = sim.actuator's
 
     def __post_init__(self):
         if self.name not in RANDOMIZE:
@@ -52,10 +81,32 @@ class RandomizeConfig:
             raise ValueError(f"randomize.push_time must be [earliest, latest] s with 0 <= earliest <= latest, "
                              f"got {list(self.push_time)}")
         self.push_time = (lo, hi)
+        self.mass_scale = _range("mass_scale", self.mass_scale, 0.01)
+        self.damping_scale = _range("damping_scale", self.damping_scale, 0.0)
+        self.floor_friction = _range("floor_friction", self.floor_friction, 1e-3)
+        self.delay_ticks = _range("delay_ticks", self.delay_ticks, 0.0, integer=True)
+        if self.mass_scale is None or self.damping_scale is None:
+            raise ValueError("randomize.mass_scale and randomize.damping_scale must be [low, high] ([1, 1]: off)")
+
+    @classmethod
+    def from_config(cls, node: dict | None) -> "RandomizeConfig":
+        """From a plain ``randomize`` node (runs saved before the group or its keys: none)."""
+        node = dict(node or {})
+        return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in node.items()})
 
     @property
     def pushes(self) -> bool:
         return self.push_force_max > 0
+
+    @property
+    def masses(self) -> bool:
+        return self.mass_scale != (1.0, 1.0)
+
+    @property
+    def dynamics(self) -> bool:
+        """Whether any model quantity is drawn per episode."""
+        return (self.masses or self.damping_scale != (1.0, 1.0) or self.floor_friction is not None
+                or self.delay_ticks is not None)
 
 
 def pelvis_body(loop) -> int:
@@ -104,3 +155,92 @@ class EpisodePushes:
         active = (episode_step >= self.start) & (episode_step < self.start + self.n_steps)
         set_pelvis_forces(self.loop, self.body, self.force_world * active[:, None])
         return int(begin.sum())
+
+
+FLOOR = "floor"
+DYNAMICS_COLUMNS = ("mass_kg", "floor_friction", "damping_scale", "delay_ticks")
+
+
+def model_values(loop, e: int, damping_scale: float = 1.0) -> np.ndarray:
+    """What simulation ``e`` of ``loop`` runs with, as :data:`DYNAMICS_COLUMNS`: total mass
+    (kg), the floor's sliding friction, the mean damping scale over the damped joints
+    (given: the model keeps no nominal), actuator delay (ticks)."""
+    m = loop.models[e]
+    return np.array([float(m.body_mass.sum()), float(m.geom_friction[m.geom(FLOOR).id, 0]), float(damping_scale),
+                     float(loop.lengths[e] - 1)])
+
+
+def dynamics_of(env) -> list[dict[str, float]]:
+    """Per simulation of ``env`` (a :class:`~tsloco.env.cassie_env.CassieVecEnv`), its
+    dynamics now (:func:`model_values`, the draws with ``randomize=dynamics``)."""
+    dyn = getattr(env, "dynamics", None)
+    rows = [dyn.values(e) if dyn is not None else model_values(env.loop, e) for e in range(env.loop.n)]
+    return [dict(zip(DYNAMICS_COLUMNS, map(float, r))) for r in rows]
+
+
+class EpisodeDynamics:
+    """Each simulation's masses, damping, floor friction and actuator delay, drawn per
+    episode (``randomize=dynamics``); they write into the loop's per-simulation models."""
+
+    def __init__(self, cfg: RandomizeConfig, loop, seed: int):
+        import mujoco
+
+        self.cfg, self.loop, self.mujoco = cfg, loop, mujoco
+        self.rng = np.random.default_rng([int(seed), 0xD7A])  # its own stream, like the pushes'
+        m = loop.m
+        loop.own_models(controller_nominal=cfg.masses)
+        self.mass0, self.inertia0 = m.body_mass.copy(), m.body_inertia.copy()
+        self.damping0 = m.dof_damping.copy()
+        self.floor = m.geom(FLOOR).id  # every simulation variant has the floor (hung and held above it)
+        self.friction0 = float(m.geom_friction[self.floor, 0])
+        if cfg.floor_friction is not None:
+            for mi in loop.models:
+                mi.geom_priority[self.floor] = max(1, int(m.geom_priority[self.floor]))
+        if cfg.delay_ticks is not None:
+            loop.set_delays(np.arange(loop.n), np.full(loop.n, cfg.delay_ticks[1]))  # the buffers' capacity
+        n = loop.n
+        self.mass_scale = np.ones((n, m.nbody))
+        self.damping_scale = np.ones((n, m.nv))
+        self.friction = np.full(n, self.friction0)
+        self.delay = loop.lengths - 1
+        self.drawn: list[np.ndarray] = []  # rows (DYNAMICS_COLUMNS) of the episodes drawn since :meth:`summary`
+
+    def draw(self, envs) -> None:
+        """New dynamics for the episodes about to start in the simulations ``envs`` (before
+        their initial states are written: ``mj_forward`` there uses the new model)."""
+        cfg, loop = self.cfg, self.loop
+        envs = np.asarray(envs, np.int64)
+        for e in envs:
+            mi = loop.models[e]
+            self.mass_scale[e, 1:] = self.rng.uniform(*cfg.mass_scale, self.mass0.size - 1)
+            self.damping_scale[e] = self.rng.uniform(*cfg.damping_scale, self.damping0.size)
+            if cfg.floor_friction is not None:
+                self.friction[e] = self.rng.uniform(*cfg.floor_friction)
+            if cfg.delay_ticks is not None:
+                self.delay[e] = self.rng.integers(cfg.delay_ticks[0], cfg.delay_ticks[1] + 1)
+            if cfg.masses:
+                mi.body_mass[:] = self.mass0 * self.mass_scale[e]
+                mi.body_inertia[:] = self.inertia0 * self.mass_scale[e][:, None]
+                self.mujoco.mj_setConst(mi, loop.datas[e])  # subtree masses, …; the data is reset next
+            mi.dof_damping[:] = self.damping0 * self.damping_scale[e]
+            if cfg.floor_friction is not None:
+                mi.geom_friction[self.floor, 0] = self.friction[e]
+            self.drawn.append(self.values(e))
+        loop.set_delays(envs, self.delay[envs])
+
+    def values(self, e: int) -> np.ndarray:
+        """Simulation ``e``'s current draw as :data:`DYNAMICS_COLUMNS` (:func:`model_values`)."""
+        damped = self.damping0 > 0
+        return model_values(self.loop, e, float(self.damping_scale[e, damped].mean()) if damped.any() else 1.0)
+
+    def summary(self) -> dict[str, float]:
+        """Mean, min and max of each value over the episodes drawn since the last call
+        (``metrics.csv``'s ``dyn_*`` columns); empty when none was drawn."""
+        if not self.drawn:
+            return {}
+        rows, self.drawn = np.array(self.drawn), []
+        out = {}
+        for j, c in enumerate(DYNAMICS_COLUMNS):
+            out.update({f"dyn_{c}_mean": float(rows[:, j].mean()), f"dyn_{c}_min": float(rows[:, j].min()),
+                        f"dyn_{c}_max": float(rows[:, j].max())})
+        return out

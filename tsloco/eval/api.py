@@ -64,6 +64,16 @@ def check_options(cfg) -> None:
         raise EvalError(str(exc)) from None
     if cfg.log.get("rerun_layout", "plots") not in LAYOUTS:
         raise EvalError(f"log.rerun_layout must be one of {', '.join(LAYOUTS)}, got {cfg.log.rerun_layout!r}")
+    if cfg.get("randomize") is not None:
+        from tsloco.env.randomize import RandomizeConfig
+
+        try:
+            r = RandomizeConfig.from_config(OmegaConf.to_container(cfg.randomize, resolve=True))
+        except (TypeError, ValueError) as exc:
+            raise EvalError(str(exc)) from None
+        if r.pushes:
+            raise EvalError(f"randomize={r.name} pushes at random: in an evaluation a push is perturb.push_force, "
+                            "perturb.push_time, perturb.push_duration (randomize=dynamics draws the dynamics)")
     if cfg.phase is not None and not 0.0 <= float(cfg.phase) < 1.0:
         raise EvalError(f"phase must be in [0, 1) or null (random), got {cfg.phase}")
 
@@ -148,7 +158,9 @@ def run_config(cfg, run: Run | None = None):
         base.env.init_base_vel_std = [0.0] * 6
     if cfg.get("init_joint_vel") is not None:
         base.env.init_joint_vel = cfg.init_joint_vel
-    base.randomize = OmegaConf.create({"name": "none"})  # no training randomization: pushes are perturb.*
+    # the evaluation's own randomize (default none, not the training's); dynamics only: pushes are perturb.*
+    base.randomize = OmegaConf.create(OmegaConf.to_container(cfg.randomize, resolve=True)) \
+        if cfg.get("randomize") is not None else OmegaConf.create({"name": "none"})
     try:
         validate(base)
     except ConfigError as exc:
@@ -199,6 +211,9 @@ def evaluate(cfg: DictConfig, out_dir: str, run: Run | None = None):
     from tsloco.eval.perturb import Push
 
     push = Push.from_config(cfg.get("perturb"))
+    from tsloco.env.randomize import dynamics_of
+
+    dynamics = dynamics_of(env)  # each episode's masses, friction, damping, delay (drawn: randomize=dynamics)
     episodes = rollout(env, policy, info["steps"], progress=bool(cfg.log.progress), push=push)
     kin = Kinematics(env.loop.m)
     df = pd.concat([episode_table(ep, kin, cfg.rate) for ep in episodes], ignore_index=True)
@@ -236,7 +251,7 @@ def evaluate(cfg: DictConfig, out_dir: str, run: Run | None = None):
            "reference_library_hash": ref_hash, "trained_reference_library_hash": trained_hash,
            "files": {"rollouts": "rollouts.parquet", "rerun": "rollout.rrd" if rrd else None},
            "rows": len(df), "written": time.strftime("%Y-%m-%dT%H:%M:%S"), **git_sha(),
-           "episodes": [_summary(ep, df) for ep in episodes],
+           "episodes": [{**_summary(ep, df), "dynamics": dynamics[ep.index]} for ep in episodes],
            "walking": walking_report(df) if len(df) else None,
            "config": OmegaConf.to_container(base, resolve=True)}
     OmegaConf.save(OmegaConf.create(doc), os.path.join(out_dir, "eval.yaml"))

@@ -33,8 +33,8 @@ from numba import njit, prange
 
 from tsloco.control.gains import Gains
 from tsloco.control.laws import MODES, ControlGains, controller_torque_into, controller_work
-from tsloco.dynamics.libmujoco import (OBJ_SITE, as_ptr, mj_kinematics, mj_objectVelocity, mj_step1, mj_step2,
-                                      profiler_timers)
+from tsloco.dynamics.libmujoco import (OBJ_SITE, as_ptr, mj_comPos, mj_crb, mj_kinematics, mj_objectVelocity,
+                                      mj_step1, mj_step2, profiler_timers)
 from tsloco.dynamics.mujoco_compiled import LegLayout, MjArrays
 from tsloco.references.library import interpolate_into
 from tsloco.references.table import RefTable
@@ -57,20 +57,37 @@ NQ, NV, NU, NBODY, NJNT, NSITE, NSENSORDATA, NM = range(8)
 
 
 class SimPointers(NamedTuple):
-    """Where the N simulations live: ``mjModel*``, one ``mjData*`` per simulation, the
-    addresses of its :data:`FIELDS` (N, len(FIELDS)) and the model sizes."""
+    """Where the N simulations live: the nominal ``mjModel*`` (``model``), each
+    simulation's own ``mjModel*`` (``models`` (N,): all the nominal one unless dynamics are
+    randomized), one ``mjData*`` per simulation, the addresses of its :data:`FIELDS`
+    (N, len(FIELDS)) and the model sizes. ``ctrl_data``/``ctrl_fields``: the ``mjData``
+    the controller reads its model quantities from; the simulation's own unless
+    ``own_ctrl``, where it is a second ``mjData`` of the nominal model into which every
+    tick copies the estimated state (so a simulation with randomized masses does not
+    tell the controller its true mass matrix)."""
 
     model: int
     data: np.ndarray
     fields: np.ndarray
     dims: np.ndarray
+    models: np.ndarray
+    ctrl_data: np.ndarray
+    ctrl_fields: np.ndarray
+    own_ctrl: bool
 
     @classmethod
-    def of(cls, m: mujoco.MjModel, datas) -> "SimPointers":
-        """The pointers of model ``m`` and its ``mjData`` list ``datas``."""
+    def of(cls, m: mujoco.MjModel, datas, models=None, ctrl_datas=None) -> "SimPointers":
+        """The pointers of nominal model ``m``, its ``mjData`` list ``datas``, the
+        simulations' own models (default: ``m`` for all) and the controller's data
+        (default: ``datas``)."""
         dims = np.array([m.nq, m.nv, m.nu, m.nbody, m.njnt, m.nsite, m.nsensordata, datas[0].M.size], np.int64)
-        return cls(m._address, np.array([d._address for d in datas], np.intp),
-                   np.array([[getattr(d, f).ctypes.data for f in FIELDS] for d in datas], np.intp), dims)
+        data = np.array([d._address for d in datas], np.intp)
+        fields = np.array([[getattr(d, f).ctypes.data for f in FIELDS] for d in datas], np.intp)
+        models = np.array([(mi or m)._address for mi in (models or [None] * len(datas))], np.intp)
+        if ctrl_datas is None:
+            return cls(m._address, data, fields, dims, models, data, fields, False)
+        return cls(m._address, data, fields, dims, models, np.array([d._address for d in ctrl_datas], np.intp),
+                   np.array([[getattr(d, f).ctypes.data for f in FIELDS] for d in ctrl_datas], np.intp), True)
 
 
 class Commands(NamedTuple):
@@ -93,10 +110,13 @@ class MotorIndex(NamedTuple):
 
 
 class DelayLines(NamedTuple):
-    """The actuator model's state per simulation: delay buffers (N, delay + 1, 10), heads (N,)."""
+    """The actuator model's state per simulation: delay buffers (N, capacity, 10), heads
+    (N,), and each simulation's line length (N,): its delay + 1 ticks (the first
+    ``lengths[e]`` rows of its buffer are its line)."""
 
     buffers: np.ndarray
     heads: np.ndarray
+    lengths: np.ndarray
 
 
 class TickLogs(NamedTuple):
@@ -122,7 +142,8 @@ def _run_sim(e, n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, 
     log_on, log_tau, log_x, log_x_target, log_qpos, log_qvel, log_grf, log_ref = logs
     dims = sims.dims
     nq, nv, nu, nbody, njnt, nsite = dims[NQ], dims[NV], dims[NU], dims[NBODY], dims[NJNT], dims[NSITE]
-    m_ptr, d_ptr, f = sims.model, sims.data[e], sims.fields[e]
+    m_ptr, d_ptr, f = sims.models[e], sims.data[e], sims.fields[e]
+    nominal, c_ptr, fc = sims.model, sims.ctrl_data[e], sims.ctrl_fields[e]
     qpos = numba.carray(as_ptr(f[QPOS]), (nq,))
     qvel = numba.carray(as_ptr(f[QVEL]), (nv,))
     ctrl = numba.carray(as_ptr(f[CTRL]), (nu,))
@@ -130,12 +151,17 @@ def _run_sim(e, n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, 
     qacc = numba.carray(as_ptr(f[QACC]), (nv,))
     site_xmat = numba.carray(as_ptr(f[SITE_XMAT]), (nsite, 9))
     sensordata = numba.carray(as_ptr(f[SENSORDATA]), (dims[NSENSORDATA],))
-    data = MjArrays(qpos, qvel, numba.carray(as_ptr(f[MASS]), (dims[NM],)),
-                    numba.carray(as_ptr(f[XPOS]), (nbody, 3)),
-                    numba.carray(as_ptr(f[XMAT]), (nbody, 9)),
-                    numba.carray(as_ptr(f[XANCHOR]), (njnt, 3)),
-                    numba.carray(as_ptr(f[XAXIS]), (njnt, 3)), site_xpos,
-                    numba.carray(as_ptr(f[SUBTREE_COM]), (nbody, 3)))
+    # the controller's model quantities: the simulation's own, or (own_ctrl) the nominal model's
+    c_qpos = numba.carray(as_ptr(fc[QPOS]), (nq,))
+    c_qvel = numba.carray(as_ptr(fc[QVEL]), (nv,))
+    data = MjArrays(c_qpos, c_qvel,
+                    numba.carray(as_ptr(fc[MASS]), (dims[NM],)),
+                    numba.carray(as_ptr(fc[XPOS]), (nbody, 3)),
+                    numba.carray(as_ptr(fc[XMAT]), (nbody, 9)),
+                    numba.carray(as_ptr(fc[XANCHOR]), (njnt, 3)),
+                    numba.carray(as_ptr(fc[XAXIS]), (njnt, 3)), numba.carray(as_ptr(fc[SITE_XPOS]), (nsite, 3)),
+                    numba.carray(as_ptr(fc[SUBTREE_COM]), (nbody, 3)))
+    line = delay.buffers[e, :delay.lengths[e]]
     vel6 = np.empty(6)
     site_vel = np.empty((2, 3))
     grf = np.empty(6)
@@ -148,6 +174,12 @@ def _run_sim(e, n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, 
     work = controller_work(layout)  # everything the controller writes: no allocation per tick
     for t in range(n_ticks):
         mj_step1(m_ptr, d_ptr)
+        if sims.own_ctrl:  # the estimated state into the nominal model: kinematics, CoMs, mass matrix
+            c_qpos[:] = qpos
+            c_qvel[:] = qvel
+            mj_kinematics(nominal, c_ptr)
+            mj_comPos(nominal, c_ptr)
+            mj_crb(nominal, c_ptr)
         for i in range(10):
             q[i] = qpos[motors.qpos[i]]
             qd[i] = qvel[motors.dof[i]]
@@ -159,7 +191,7 @@ def _run_sim(e, n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, 
                             ref, opts)
         controller_torque_into(mode, q, qd, ref, cmd.residual[e], data, layout, gains, work)
         heads[e] = actuate_into(applied, work.tau, qd, actuators.tau_max, actuators.omega_max,
-                                delay.buffers[e], heads[e], actuators.speed_limit)
+                                line, heads[e], actuators.speed_limit)
         for i in range(10):
             ctrl[actuators.actuator_id[i]] = applied[i] / actuators.gear[i]
         if log_on:
@@ -233,8 +265,11 @@ class BatchLoop:
                             np.full(n_envs, self.reference.period(0.0)), np.ones(n_envs, np.bool_))
         # the same arrays under their own names
         self.residual, self.speed, self.phase, self.period, self.alive = self.cmd
-        self.delay = DelayLines(np.zeros((n_envs, self.act_cfg.delay_ticks + 1, 10)), np.zeros(n_envs, np.int64))
-        self.buffers, self.heads = self.delay
+        self.models = [self.m] * n_envs  # each simulation's model: the nominal one (own_models: copies)
+        self.ctrl_datas = None  # own_models(controller_nominal=True): the controller's nominal mjData
+        self.delay = DelayLines(np.zeros((n_envs, self.act_cfg.delay_ticks + 1, 10)), np.zeros(n_envs, np.int64),
+                                np.full(n_envs, self.act_cfg.delay_ticks + 1, np.int64))
+        self.buffers, self.heads, self.lengths = self.delay
         self.actuators = ActuatorArrays.for_robot(self.idx, self.act_cfg)
         self.motors = MotorIndex(self.idx.motor_qpos.astype(np.int64), self.idx.motor_dof.astype(np.int64),
                                  self.idx.grf_sensor_adr.astype(np.int64))
@@ -255,14 +290,41 @@ class BatchLoop:
         self._gains = gains
         self._control_gains = ControlGains.from_gains(gains)
 
+    def own_models(self, controller_nominal: bool = True) -> None:
+        """Give every simulation its own copy of the model (randomized dynamics write into
+        ``models[e]``). ``controller_nominal``: the controller then reads its mass matrix
+        and centres of mass from a second ``mjData`` of the nominal model, the estimated
+        state copied into it every tick (masses differ: the simulation's own would tell
+        the controller the truth); without it, from the simulation's (enough when only
+        friction, damping or delay differ: none of them is in what the controller reads)."""
+        import copy
+
+        self.models = [copy.copy(self.m) for _ in range(self.n)]
+        self.ctrl_datas = [mujoco.MjData(self.m) for _ in range(self.n)] if controller_nominal else None
+        self.sims = SimPointers.of(self.m, self.datas, self.models, self.ctrl_datas)
+
+    def set_delays(self, envs, ticks) -> None:
+        """The actuator delay (2 kHz ticks) of the simulations ``envs`` from their next
+        :meth:`restart` on; the buffers grow to the longest line asked for."""
+        envs, ticks = np.asarray(envs, np.int64), np.asarray(ticks, np.int64)
+        if np.any(ticks < 0):
+            raise ValueError(f"actuator delays must be >= 0 ticks, got {ticks.min()}")
+        need = int(ticks.max(initial=0)) + 1
+        if need > self.buffers.shape[1]:
+            grown = np.zeros((self.n, need, 10))
+            grown[:, :self.buffers.shape[1]] = self.buffers
+            self.delay = self.delay._replace(buffers=grown)
+            self.buffers = grown
+        self.lengths[envs] = ticks + 1
+
     def reset(self, e: int, qpos=None, qvel=None, speed: float = 0.0, phase: float = 0.0) -> None:
-        d = self.datas[e]
-        mujoco.mj_resetDataKeyframe(self.m, d, 0)
+        d, m = self.datas[e], self.models[e]
+        mujoco.mj_resetDataKeyframe(m, d, 0)
         if qpos is not None:
             d.qpos[:] = qpos
         if qvel is not None:
             d.qvel[:] = qvel
-        mujoco.mj_forward(self.m, d)
+        mujoco.mj_forward(m, d)
         self.restart([e], [speed], [phase])
 
     def restart(self, envs, speeds, phases) -> None:

@@ -23,16 +23,18 @@ from omegaconf import DictConfig, ListConfig, OmegaConf
 from tsloco.config import EXPERIMENT_KEYS, ConfigError, env_config
 from tsloco.config import leaves as config_leaves
 
+RANDOMIZE_KEYS = tuple(f"randomize.{k}" for k in ("name", "push_force_max", "push_duration", "push_time",
+                                                   "mass_scale", "damping_scale", "floor_friction", "delay_ticks"))
 RESUME_KEYS = ("train.iterations", "train.save_every_min", "train.save_interval", "train.torch_threads",
                "train.update_threads",
                "env.workers", "ppo.learning_rate", "ppo.schedule", "ppo.learning_rate_steps", "env.init_joint_vel",
                "env.max_tilt_deg", "gains.xd_ref_swing",
-               "randomize.name", "randomize.push_force_max", "randomize.push_duration", "randomize.push_time",
+               *RANDOMIZE_KEYS,
                "log.rerun_rollout_every", "log.rerun_rollout_speed", "log.rerun_hz")
 # changes to the learning itself (a step-size schedule, a curriculum, randomization): recorded
 RECIPE_KEYS = ("ppo.learning_rate", "ppo.schedule", "ppo.learning_rate_steps", "env.init_joint_vel",
                "env.max_tilt_deg", "gains.xd_ref_swing",
-               "randomize.name", "randomize.push_force_max", "randomize.push_duration", "randomize.push_time")
+               *RANDOMIZE_KEYS)
 
 
 def override_keys(overrides) -> list[str]:

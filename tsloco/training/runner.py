@@ -232,6 +232,8 @@ class TslocoRunner(OnPolicyRunner):
                        "learning_rate": float(alg.learning_rate)}
                 if "pushes" in env.stats:  # randomize=push: pushes begun in this iteration
                     row["pushes"] = env.stats["pushes"] - stats0.get("pushes", 0)
+                if getattr(env, "dynamics", None) is not None:  # randomize=dynamics: this iteration's draws
+                    row.update(env.dynamics.summary())
                 self._defer = True  # the row and the state saved on interruption stay in step
                 self.metrics.write(row)
                 self._completed = copy.deepcopy(self.state())

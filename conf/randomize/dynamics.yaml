@@ -1,0 +1,15 @@
+# @package randomize
+# Dynamics randomization in training (tsloco/env/randomize.py): every episode of every
+# simulation draws its own masses and inertias (a scale per body), joint damping (a scale
+# per joint), floor friction and actuator delay, each uniform in its range; the controller
+# keeps the nominal model. The ranges bracket what the push sweep varies
+# (analysis/robustness.py --vary sim.floor_friction, sim.actuator.delay_ticks).
+#   python -m tsloco.train +experiment=walk randomize=dynamics action=task
+name: dynamics
+push_force_max: 0.0          # N; 0 = no pushes
+push_duration: 0.1           # s
+push_time: [0.5, 3.0]        # s
+mass_scale: [0.85, 1.15]     # per body: mass and inertia (Cassie 33 kg: about ±1.5 kg in all)
+damping_scale: [0.5, 1.5]    # per joint, of the MJCF's damping
+floor_friction: [0.4, 1.25]  # the floor's sliding friction (nominal 1.0)
+delay_ticks: [0, 12]         # actuator delay, 2 kHz ticks (nominal 6 = 3 ms)

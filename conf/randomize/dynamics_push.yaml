@@ -1,0 +1,12 @@
+# @package randomize
+# Both: the dynamics of randomize=dynamics and the pushes of randomize=push in every episode.
+# The recipe of the robust policies (pretrained:task_robust, pretrained:joint_robust).
+#   python -m tsloco.train +experiment=walk randomize=dynamics_push action=task
+name: dynamics_push
+push_force_max: 200.0        # N
+push_duration: 0.1           # s
+push_time: [0.5, 3.0]        # s
+mass_scale: [0.85, 1.15]
+damping_scale: [0.5, 1.5]
+floor_friction: [0.4, 1.25]
+delay_ticks: [0, 12]
