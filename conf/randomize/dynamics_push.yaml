@@ -3,7 +3,7 @@
 # The recipe of the robust policies (pretrained:task_robust, pretrained:joint_robust).
 #   python -m tsloco.train +experiment=walk randomize=dynamics_push action=task
 name: dynamics_push
-push_force_max: 200.0        # N
+push_force_max: 300.0        # N: 30 N s at most, about 0.9 m/s on 33 kg (legged_gym: up to 1 m/s); the sweep pushes 100-300 N
 push_duration: 0.1           # s
 push_time: [0.5, 3.0]        # s
 mass_scale: [0.85, 1.15]
