@@ -109,6 +109,22 @@ class RandomizeConfig:
                 or self.delay_ticks is not None)
 
 
+def first_step_at(t: float, step_dt: float) -> int:
+    """The first policy step (of ``step_dt`` s) that starts at or after ``t`` s: where a push
+    at ``t`` begins (training's and the evaluation's pushes alike)."""
+    return math.ceil(t / step_dt - 1e-9)
+
+
+def last_step_by(t: float, step_dt: float) -> int:
+    """The last policy step that starts at or before ``t`` s."""
+    return math.floor(t / step_dt + 1e-9)
+
+
+def push_steps(duration: float, step_dt: float) -> int:
+    """Whole policy steps a push of ``duration`` s lasts: the nearest, at least one."""
+    return max(1, round(duration / step_dt))
+
+
 def pelvis_body(loop) -> int:
     return loop.m.body(PELVIS).id
 
@@ -133,8 +149,8 @@ class EpisodePushes:
     def __init__(self, cfg: RandomizeConfig, loop, seed: int, step_dt: float):
         self.cfg, self.loop, self.body = cfg, loop, pelvis_body(loop)
         self.rng = np.random.default_rng([int(seed), 0x9057])  # its own stream: the episodes' draws are unchanged
-        self.n_steps = max(1, round(cfg.push_duration / step_dt))
-        self.first = (math.ceil(cfg.push_time[0] / step_dt - 1e-9), math.floor(cfg.push_time[1] / step_dt + 1e-9))
+        self.n_steps = push_steps(cfg.push_duration, step_dt)
+        self.first = (first_step_at(cfg.push_time[0], step_dt), last_step_by(cfg.push_time[1], step_dt))
         n = loop.n
         self.start = np.full(n, -1, np.int64)  # policy step of the episode at which it begins
         self.force_heading = np.zeros((n, 3))

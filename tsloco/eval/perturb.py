@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from tsloco.env.cassie_env import TICK_DT, TICKS
-from tsloco.env.randomize import heading_forces_to_world, pelvis_body, set_pelvis_forces
+from tsloco.env.randomize import first_step_at, heading_forces_to_world, pelvis_body, push_steps, set_pelvis_forces
 
 STEP_DT = TICKS * TICK_DT  # s, one policy step
 
@@ -54,11 +54,11 @@ class Push:
     @property
     def first_step(self) -> int:
         """The first policy step that starts at or after ``time``."""
-        return math.ceil(self.time / STEP_DT - 1e-9)
+        return first_step_at(self.time, STEP_DT)
 
     @property
     def n_steps(self) -> int:
-        return max(1, round(self.duration / STEP_DT))
+        return push_steps(self.duration, STEP_DT)
 
     def active(self, step: int) -> bool:
         return self.first_step <= step < self.first_step + self.n_steps

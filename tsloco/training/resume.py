@@ -20,7 +20,7 @@ import os
 import numpy as np
 from omegaconf import DictConfig, ListConfig, OmegaConf
 
-from tsloco.config import EXPERIMENT_KEYS, ConfigError, env_config
+from tsloco.config import EXPERIMENT_KEYS, ConfigError, env_config, plain
 from tsloco.config import leaves as config_leaves
 
 RANDOMIZE_KEYS = tuple(f"randomize.{k}" for k in ("name", "push_force_max", "push_duration", "push_time",
@@ -62,11 +62,10 @@ def _same(a, b) -> bool:
     return x.shape == y.shape and bool(np.all(x == y))
 
 
-def _plain(x):
-    """Numbers as plain floats and ints (not np.float64(...)) in messages."""
-    if isinstance(x, (list, tuple)):
-        return [_plain(v) for v in x]
-    return x.item() if isinstance(x, np.generic) else x
+def list_plain(x):
+    """:func:`tsloco.config.plain` with tuples as lists: a value as the YAML and manifest write it."""
+    x = plain(x)
+    return [list_plain(v) for v in x] if isinstance(x, (list, tuple)) else x
 
 
 def touched_keys(given: DictConfig, keys, defaults: DictConfig) -> list[str]:
@@ -89,7 +88,7 @@ def conflicts(saved: DictConfig, given: DictConfig, touched) -> list[tuple]:
             continue
         old, new = applied_value(saved, k), _py(OmegaConf.select(given, k))
         if not _same(old, new):
-            out.append((k, _plain(old), _plain(new)))
+            out.append((k, list_plain(old), list_plain(new)))
     return out
 
 
