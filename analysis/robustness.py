@@ -20,8 +20,10 @@ survival, median recovery, speed error), ``robustness.json`` and ``robustness.pn
 ``--vary KEY=V1,V2,...`` repeats the sweep for each value of one setting that an evaluation
 applies to any policy: the simulator (``sim.*``, e.g. the actuator delay
 ``--vary sim.actuator.delay_ticks=0,6,12``, 0–6 ms at 2 kHz) or the evaluation's own
-``init_noise``, ``init_joint_vel``, ``stochastic`` (a trained policy's env, gains and reward
-are its run's). Values split at commas outside brackets; ``summary.csv`` then has a row
+``init_noise``, ``init_joint_vel``, ``stochastic``, or ``randomize`` (``--vary
+randomize=none,dynamics``: the nominal simulator, then every episode's masses, damping,
+floor friction and actuator delay drawn as in training, from ``--seed``; a trained
+policy's env, gains and reward are its run's). Values split at commas outside brackets; ``summary.csv`` then has a row
 per value and ``robustness_vary.png`` draws survival against it, one line per push magnitude.
 
     python analysis/robustness.py --policy pretrained:task --policy pretrained:joint
@@ -41,7 +43,7 @@ if __package__ in (None, ""):
 from analysis.common import AnalysisError, cli, out_dir, parse_floats, save_figure, to_heading, write_json  # noqa: E402
 
 DIRECTIONS = {"forward": (1.0, 0.0), "backward": (-1.0, 0.0), "left": (0.0, 1.0), "right": (0.0, -1.0)}
-VARY_EVAL_KEYS = ("init_noise", "init_joint_vel", "stochastic")
+VARY_EVAL_KEYS = ("init_noise", "init_joint_vel", "stochastic", "randomize")
 
 
 def parse_args(argv=None):

@@ -410,6 +410,11 @@ def test_robustness_vary_repeats_the_sweep_per_value(tmp_path, capsys):
     delays = [yaml.safe_load(open(tmp_path / "evals" / f"zero_(task)_f0_none_p0_v{i}" / "eval.yaml"))
               ["config"]["sim"]["actuator"]["delay_ticks"] for i in (0, 1)]
     assert delays == [0, 12]  # the value reached the simulation
+    robustness.main(["--policy", "zero", "--forces", "0", "--phases", "0", "--speeds", "0.5", "--seconds", "0.3",
+                     "--push-time", "0.1", "--vary", "randomize=none,dynamics", "--out", str(tmp_path / "r")])
+    drawn = [yaml.safe_load(open(tmp_path / "r" / "evals" / f"zero_(task)_f0_none_p0_v{i}" / "eval.yaml"))
+             ["episodes"][0]["dynamics"] for i in (0, 1)]
+    assert drawn[0]["delay_ticks"] == 6 and drawn[1]["mass_kg"] != drawn[0]["mass_kg"]  # nominal, then drawn
     with pytest.raises(SystemExit):
         robustness.main(["--policy", "zero", "--vary", "env.num_envs=1,2", "--out", str(tmp_path)])
     assert "only sim.*" in capsys.readouterr().err
