@@ -11,6 +11,7 @@ defaults:
 
 seed: 0
 resume: null           # a run directory or a checkpoint (.pt): continue its iteration count
+fork: null             # with resume: continue it in this new run directory instead (a copy at its checkpoint; pretrained:NAME needs it)
 
 env:
   num_envs: 32         # parallel simulations (5000 samples / 32 = 157 steps each per iteration)

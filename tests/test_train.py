@@ -339,3 +339,31 @@ def test_resume_may_switch_on_pushes(tmp_path):
     man = json.load(open(run / "manifest.json"))
     changed = {k for r in man["resumes"] for k in r.get("changed", r)}
     assert "randomize.name" in changed, man["resumes"]
+
+
+def test_fork_continues_a_run_in_a_new_directory_and_leaves_it_untouched(tmp_path):
+    """``resume=<run> fork=<dir>``: a new run directory at the checkpoint (config, metrics up to
+    it, the checkpoint, manifest with ``forked_from``) that goes on from there; the source
+    keeps its files; a shipped policy resumes only into a fork; an occupied fork is refused."""
+    import hashlib
+    import json
+
+    run, fork = tmp_path / "run", tmp_path / "fork"
+    _train([*TINY, "train.iterations=2", f"hydra.run.dir={run}"], tmp_path)
+    digest = {p: hashlib.sha256(open(run / p, "rb").read()).hexdigest()
+              for p in ("metrics.csv", "manifest.json", "checkpoints/latest.pt")}
+    _train([f"resume={run}", f"fork={fork}", "train.iterations=1", "randomize=push"], tmp_path)
+    assert [r["iteration"] for r in _rows(fork)] == ["1", "2", "3"]
+    man = json.load(open(fork / "manifest.json"))
+    assert man["forked_from"]["run"] == str(run) and man["forked_from"]["iteration"] == 2
+    assert any("randomize.name" in r["changed"] for r in man["resumes"])
+    for p, h in digest.items():  # the source run is untouched
+        assert hashlib.sha256(open(run / p, "rb").read()).hexdigest() == h, p
+    _train([f"resume={fork}", "train.iterations=1"], tmp_path)  # a plain resume of the fork keeps its origin
+    assert json.load(open(fork / "manifest.json"))["forked_from"]["iteration"] == 2
+    r = _train([f"resume={run}", f"fork={fork}", "train.iterations=1"], tmp_path, check=False)
+    assert r.returncode != 0 and "exists and is not empty" in r.stderr
+    r = _train(["resume=pretrained:task", "train.iterations=1"], tmp_path, check=False)
+    assert r.returncode != 0 and "shipped policy (read-only)" in r.stderr and "fork=" in r.stderr
+    r = _train([f"fork={tmp_path / 'x'}", "train.iterations=1"], tmp_path, check=False)
+    assert r.returncode != 0 and "give resume=" in r.stderr

@@ -14,6 +14,7 @@ before Hydra creates any run directory; invalid values exit with a message.
 
 from __future__ import annotations
 
+import os
 import re
 import sys
 
@@ -40,16 +41,42 @@ def rewrite_argv(argv: list[str]) -> list[str]:
     if multirun and not any(a in ("-m", "--multirun") for a in out):
         out.insert(0, "-m")
     resume = [a.split("=", 1)[1] for a in out if a.startswith("resume=")]
+    fork = [a.split("=", 1)[1] for a in out if a.startswith("fork=")]
+    fork = fork[0] if fork and fork[0] not in ("null", "None", "") else None
+    if fork and not (resume and resume[0] not in ("null", "None", "")):
+        raise SystemExit("error: fork=<new run dir> continues a run: give resume=<run or pretrained:NAME> too")
     if resume and resume[0] not in ("null", "None", "") and not any(a.startswith("hydra.run.dir=") for a in out):
-        from tsloco.runs import CheckpointError, resolve
+        from tsloco.runs import CheckpointError, is_shipped, resolve
 
         try:
             run_dir, _ = resolve(resume[0])
         except CheckpointError as exc:
             raise SystemExit(f"error: resume: {exc}") from None
+        if fork is None and is_shipped(run_dir):
+            raise SystemExit(f"error: resume: {resume[0]} is a shipped policy (read-only); continue it in a new "
+                             f"run directory with fork=<dir>, e.g. resume={resume[0]} fork=runs/<name>")
         at = next(i for i, a in enumerate(out) if a.startswith("resume=")) + 1  # beside it: before any flag
-        out[at:at] = [f"hydra.run.dir={run_dir}", "hydra.output_subdir=.hydra_resume"]
+        out[at:at] = [f"hydra.run.dir={os.path.abspath(fork) if fork else run_dir}",
+                      "hydra.output_subdir=.hydra_resume"]
     return out
+
+
+def start_fork(argv: list[str]) -> list[str]:
+    """``resume=<run> fork=<dir>``: make the new run directory (:func:`fork_run`) and resume
+    there instead (after the overrides were validated)."""
+    fork = [a.split("=", 1)[1] for a in argv if a.startswith("fork=")]
+    if not fork or fork[0] in ("null", "None", ""):
+        return argv
+    from tsloco.runs import CheckpointError
+    from tsloco.training.run_files import fork_run
+
+    source = next(a.split("=", 1)[1] for a in argv if a.startswith("resume="))
+    try:
+        dst = fork_run(source, fork[0])
+    except CheckpointError as exc:
+        raise SystemExit(f"error: {exc}") from None
+    print(f"fork: {source} -> {dst}", file=sys.stderr)
+    return [f"resume={dst}" if a.startswith("resume=") else a for a in argv]
 
 
 def _sweep_values(value: str) -> list[str]:
@@ -104,6 +131,7 @@ def _train(cfg: DictConfig) -> None:
 def main() -> None:
     argv = rewrite_argv(sys.argv[1:])
     validate_overrides(argv)
+    argv = start_fork(argv)
     sys.argv = [sys.argv[0]] + argv
     _train()
 

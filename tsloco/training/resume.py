@@ -44,7 +44,7 @@ def override_keys(overrides) -> list[str]:
         if "=" not in o and not o.startswith("~"):
             continue
         k = o.split("=", 1)[0].lstrip("+~")
-        if k != "resume":
+        if k not in ("resume", "fork"):
             keys.append(k)
     return keys
 
@@ -76,7 +76,7 @@ def touched_keys(given: DictConfig, keys, defaults: DictConfig) -> list[str]:
     touched = {k for k, v in leaves.items() if not _same(v, OmegaConf.select(defaults, k))}
     for key in keys:
         touched |= {k for k in leaves if k == key or k.startswith(key + ".")}
-    return sorted(k for k in touched if not k.startswith(("hydra.", "resume")) and k not in EXPERIMENT_KEYS)
+    return sorted(k for k in touched if not k.startswith(("hydra.", "resume", "fork")) and k not in EXPERIMENT_KEYS)
 
 
 def conflicts(saved: DictConfig, given: DictConfig, touched) -> list[tuple]:

@@ -98,3 +98,32 @@ class MetricsCSV:
             os.fsync(f.fileno())
         os.replace(tmp, self.path)
         return len(rows), len(kept)
+
+
+def fork_run(spec: str, dst: str) -> str:
+    """A new run directory ``dst`` continuing the run (or shipped policy) ``spec`` at its
+    checkpoint: its ``.hydra`` configuration, ``metrics.csv`` up to the checkpoint's
+    iteration, the checkpoint as ``checkpoints/latest.pt``, and its manifest with
+    ``forked_from`` (run, checkpoint, iteration) added. ``resume=<spec> fork=<dst>``
+    resumes there, leaving ``spec`` untouched (a shipped policy is read-only).
+    :class:`~tsloco.runs.CheckpointError` if ``dst`` exists and is not empty."""
+    import shutil
+
+    from tsloco.runs import CheckpointError, load_checkpoint, read_manifest, resolve
+
+    run_dir, ckpt = resolve(spec)
+    dst = os.path.abspath(os.path.expanduser(str(dst)))
+    if os.path.exists(dst) and (not os.path.isdir(dst) or os.listdir(dst)):
+        raise CheckpointError(f"fork: {dst} exists and is not empty (a fork starts a new run directory)")
+    iteration = int(load_checkpoint(ckpt).get("iter", 0))
+    os.makedirs(os.path.join(dst, "checkpoints"), exist_ok=True)
+    shutil.copytree(os.path.join(run_dir, ".hydra"), os.path.join(dst, ".hydra"))
+    shutil.copyfile(ckpt, os.path.join(dst, "checkpoints", "latest.pt"))
+    if os.path.isfile(os.path.join(run_dir, "metrics.csv")):
+        shutil.copyfile(os.path.join(run_dir, "metrics.csv"), os.path.join(dst, "metrics.csv"))
+        MetricsCSV(os.path.join(dst, "metrics.csv")).truncate(iteration)
+    man = read_manifest(run_dir)
+    man["forked_from"] = {"run": run_dir, "checkpoint": ckpt, "iteration": iteration}
+    with open(os.path.join(dst, "manifest.json"), "w") as f:
+        json.dump(man, f, indent=2)
+    return dst

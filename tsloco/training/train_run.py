@@ -66,6 +66,8 @@ def train(cfg: DictConfig) -> str:
         if changed:
             history.append({"iteration": resume_it, "changed": changed})
         extra["resumes"] = history
+        if "forked_from" in resumed.manifest:  # resume=<run> fork=<dir>: where this run began
+            extra["forked_from"] = resumed.manifest["forked_from"]
     write_manifest(run_dir, parts.reference.hash, extra)
     print(f"run directory: {run_dir}")
     try:

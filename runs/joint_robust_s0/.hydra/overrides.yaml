@@ -1,0 +1,8 @@
+- action=joint
+- ppo=fast
+- seed=0
+- env.workers=1
+- env.max_tilt_deg=30
+- train.iterations=3000
+- train.save_interval=10
+- log.rerun_rollout_every=0
