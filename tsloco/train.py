@@ -21,6 +21,7 @@ import sys
 import hydra
 from omegaconf import DictConfig
 
+INFO_FLAGS = {"--cfg", "-c", "--help", "-h", "--hydra-help", "--info", "-i", "--resolve"}  # Hydra runs no task
 _RANGE = re.compile(r"^([\w.]+)=(-?\d+)\.\.(-?\d+)$")
 
 
@@ -65,8 +66,8 @@ def start_fork(argv: list[str]) -> list[str]:
     """``resume=<run> fork=<dir>``: make the new run directory (:func:`fork_run`) and resume
     there instead (after the overrides were validated)."""
     fork = [a.split("=", 1)[1] for a in argv if a.startswith("fork=")]
-    if not fork or fork[0] in ("null", "None", ""):
-        return argv
+    if not fork or fork[0] in ("null", "None", "") or INFO_FLAGS.intersection(argv):
+        return argv  # nothing to fork, or Hydra only prints (--cfg job, --help, ...): no directory made
     from tsloco.runs import CheckpointError
     from tsloco.training.run_files import fork_run
 
