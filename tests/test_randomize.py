@@ -67,7 +67,11 @@ def test_dynamics_are_drawn_per_episode_and_simulation_from_their_own_stream():
     assert D.summary() == {}  # nothing drawn since
     before = D.mass_scale[1].copy()
     env._reset_envs([1])
-    assert not np.array_equal(D.mass_scale[1], before) and len(D.summary()) == 3 * len(DYNAMICS_COLUMNS)
+    assert not np.array_equal(D.mass_scale[1], before)
+    summary = D.summary()
+    assert len(summary) == 3 * len(DYNAMICS_COLUMNS)
+    assert summary["dyn_delay_ticks_mean"] == loop.lengths[1] - 1  # this episode's delay, not the last one's
+    assert summary["dyn_mass_kg_mean"] == pytest.approx(loop.models[1].body_mass.sum())
     assert m0.body_mass.sum() == pytest.approx(plain.loop.m.body_mass.sum())  # the nominal model untouched
 
 

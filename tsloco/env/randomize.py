@@ -218,7 +218,6 @@ class EpisodeDynamics:
         self.mass_scale = np.ones((n, m.nbody))
         self.damping_scale = np.ones((n, m.nv))
         self.friction = np.full(n, self.friction0)
-        self.delay = loop.lengths - 1
         self.drawn: list[np.ndarray] = []  # rows (DYNAMICS_COLUMNS) of the episodes drawn since :meth:`summary`
 
     def draw(self, envs) -> None:
@@ -232,8 +231,8 @@ class EpisodeDynamics:
             self.damping_scale[e] = self.rng.uniform(*cfg.damping_scale, self.damping0.size)
             if cfg.floor_friction is not None:
                 self.friction[e] = self.rng.uniform(*cfg.floor_friction)
-            if cfg.delay_ticks is not None:
-                self.delay[e] = self.rng.integers(cfg.delay_ticks[0], cfg.delay_ticks[1] + 1)
+            if cfg.delay_ticks is not None:  # the loop's line length is the one record of it
+                loop.set_delays([e], [self.rng.integers(cfg.delay_ticks[0], cfg.delay_ticks[1] + 1)])
             if cfg.masses:
                 mi.body_mass[:] = self.mass0 * self.mass_scale[e]
                 mi.body_inertia[:] = self.inertia0 * self.mass_scale[e][:, None]
@@ -242,7 +241,6 @@ class EpisodeDynamics:
             if cfg.floor_friction is not None:
                 mi.geom_friction[self.floor, 0] = self.friction[e]
             self.drawn.append(self.values(e))
-        loop.set_delays(envs, self.delay[envs])
 
     def values(self, e: int) -> np.ndarray:
         """Simulation ``e``'s current draw as :data:`DYNAMICS_COLUMNS` (:func:`model_values`)."""
