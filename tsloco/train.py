@@ -25,6 +25,12 @@ INFO_FLAGS = {"--cfg", "-c", "--help", "-h", "--hydra-help", "--info", "-i", "--
 _RANGE = re.compile(r"^([\w.]+)=(-?\d+)\.\.(-?\d+)$")
 
 
+def _given(argv: list[str], key: str) -> str | None:
+    """The value of the command line's ``key=…``; None if absent or null."""
+    values = [a.split("=", 1)[1] for a in argv if a.startswith(key + "=")]
+    return values[0] if values and values[0] not in ("null", "None", "") else None
+
+
 def rewrite_argv(argv: list[str]) -> list[str]:
     """Expand ``key=A..B`` into Hydra's ``key=range(A,B+1)`` and switch to multirun;
     ``resume=RUN`` writes into that run directory."""
@@ -41,21 +47,19 @@ def rewrite_argv(argv: list[str]) -> list[str]:
             out.append(a)
     if multirun and not any(a in ("-m", "--multirun") for a in out):
         out.insert(0, "-m")
-    resume = [a.split("=", 1)[1] for a in out if a.startswith("resume=")]
-    fork = [a.split("=", 1)[1] for a in out if a.startswith("fork=")]
-    fork = fork[0] if fork and fork[0] not in ("null", "None", "") else None
-    if fork and not (resume and resume[0] not in ("null", "None", "")):
+    resume, fork = _given(out, "resume"), _given(out, "fork")
+    if fork and not resume:
         raise SystemExit("error: fork=<new run dir> continues a run: give resume=<run or pretrained:NAME> too")
-    if resume and resume[0] not in ("null", "None", "") and not any(a.startswith("hydra.run.dir=") for a in out):
+    if resume and not any(a.startswith("hydra.run.dir=") for a in out):
         from tsloco.runs import CheckpointError, is_shipped, resolve
 
         try:
-            run_dir, _ = resolve(resume[0])
+            run_dir, _ = resolve(resume)
         except CheckpointError as exc:
             raise SystemExit(f"error: resume: {exc}") from None
         if fork is None and is_shipped(run_dir):
-            raise SystemExit(f"error: resume: {resume[0]} is a shipped policy (read-only); continue it in a new "
-                             f"run directory with fork=<dir>, e.g. resume={resume[0]} fork=runs/<name>")
+            raise SystemExit(f"error: resume: {resume} is a shipped policy (read-only); continue it in a new "
+                             f"run directory with fork=<dir>, e.g. resume={resume} fork=runs/<name>")
         at = next(i for i, a in enumerate(out) if a.startswith("resume=")) + 1  # beside it: before any flag
         out[at:at] = [f"hydra.run.dir={os.path.abspath(fork) if fork else run_dir}",
                       "hydra.output_subdir=.hydra_resume"]
@@ -65,15 +69,15 @@ def rewrite_argv(argv: list[str]) -> list[str]:
 def start_fork(argv: list[str]) -> list[str]:
     """``resume=<run> fork=<dir>``: make the new run directory (:func:`fork_run`) and resume
     there instead (after the overrides were validated)."""
-    fork = [a.split("=", 1)[1] for a in argv if a.startswith("fork=")]
-    if not fork or fork[0] in ("null", "None", "") or INFO_FLAGS.intersection(argv):
+    fork = _given(argv, "fork")
+    if not fork or INFO_FLAGS.intersection(argv):
         return argv  # nothing to fork, or Hydra only prints (--cfg job, --help, ...): no directory made
     from tsloco.runs import CheckpointError
     from tsloco.training.run_files import fork_run
 
-    source = next(a.split("=", 1)[1] for a in argv if a.startswith("resume="))
+    source = _given(argv, "resume")
     try:
-        dst = fork_run(source, fork[0])
+        dst = fork_run(source, fork)
     except CheckpointError as exc:
         raise SystemExit(f"error: {exc}") from None
     print(f"fork: {source} -> {dst}", file=sys.stderr)

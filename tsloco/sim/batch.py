@@ -80,14 +80,15 @@ class SimPointers(NamedTuple):
         """The pointers of nominal model ``m``, its ``mjData`` list ``datas``, the
         simulations' own models (default: ``m`` for all) and the controller's data
         (default: ``datas``)."""
+        def addresses(ds):  # each mjData and the addresses of its FIELDS
+            return (np.array([d._address for d in ds], np.intp),
+                    np.array([[getattr(d, f).ctypes.data for f in FIELDS] for d in ds], np.intp))
+
         dims = np.array([m.nq, m.nv, m.nu, m.nbody, m.njnt, m.nsite, m.nsensordata, datas[0].M.size], np.int64)
-        data = np.array([d._address for d in datas], np.intp)
-        fields = np.array([[getattr(d, f).ctypes.data for f in FIELDS] for d in datas], np.intp)
+        data, fields = addresses(datas)
         models = np.array([(mi or m)._address for mi in (models or [None] * len(datas))], np.intp)
-        if ctrl_datas is None:
-            return cls(m._address, data, fields, dims, models, data, fields, False)
-        return cls(m._address, data, fields, dims, models, np.array([d._address for d in ctrl_datas], np.intp),
-                   np.array([[getattr(d, f).ctypes.data for f in FIELDS] for d in ctrl_datas], np.intp), True)
+        ctrl, ctrl_fields = (data, fields) if ctrl_datas is None else addresses(ctrl_datas)
+        return cls(m._address, data, fields, dims, models, ctrl, ctrl_fields, ctrl_datas is not None)
 
 
 class Commands(NamedTuple):
