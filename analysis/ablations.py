@@ -112,34 +112,28 @@ def parse_args(argv=None):
 
 
 # --- per run ----------------------------------------------------------------------------
-def flat_config(run: str) -> dict:
-    """The run's ``.hydra/config.yaml`` as ``{dotted.key: value}`` (what it learned with)."""
+def run_config(run: str):
+    """The run's ``.hydra/config.yaml`` (what it learned with)."""
     from omegaconf import OmegaConf
 
-    return leaves(OmegaConf.to_container(OmegaConf.load(os.path.join(run, ".hydra", "config.yaml")), resolve=False))
+    return OmegaConf.load(os.path.join(run, ".hydra", "config.yaml"))
 
 
-def _default(key: str):
-    """What ``key`` meant in a saved config that lacks it (a run from before the option)."""
-    from tsloco.config import LEGACY_DEFAULTS, compose
+def differs(cfg, base) -> dict:
+    """Keys (not in ``IGNORED``) whose values differ between two run configurations
+    (DictConfigs): ``{key: (baseline value, run value)}``. A key one config lacks takes the
+    value that run was trained with (:func:`tsloco.training.resume.applied_value`, the rule
+    a resume uses too)."""
+    from omegaconf import OmegaConf
 
-    if key in LEGACY_DEFAULTS:
-        return LEGACY_DEFAULTS[key]
-    if not hasattr(_default, "today"):
-        from omegaconf import OmegaConf
+    from tsloco.training.resume import applied_value, list_plain
 
-        _default.today = leaves(OmegaConf.to_container(compose("train"), resolve=False))
-    return _default.today.get(key)
-
-
-def differs(cfg: dict, base: dict) -> dict:
-    """Keys (not in ``IGNORED``) whose values differ: ``{key: (baseline value, run value)}``;
-    a key one config lacks takes the value it had when that run was trained."""
+    keys = set(leaves(OmegaConf.to_container(cfg, resolve=False))) | set(leaves(OmegaConf.to_container(base, resolve=False)))
     out = {}
-    for k in sorted(set(cfg) | set(base)):
+    for k in sorted(keys):
         if k.startswith(IGNORED):
             continue
-        b, v = (c[k] if k in c else _default(k) for c in (base, cfg))
+        b, v = (list_plain(applied_value(c, k)) for c in (base, cfg))
         if b != v:
             out[k] = (b, v)
     return out
@@ -271,9 +265,8 @@ def planned_rows(arms: pd.DataFrame) -> pd.DataFrame:
         for space in OmegaConf.load(path).get("experiment_spaces") or ():
             if (arm, space) in have:
                 continue
-            cfg = leaves(OmegaConf.to_container(compose("train", [f"action={space}", f"+experiment={arm}"])))
-            base = leaves(OmegaConf.to_container(compose("train", [f"action={base_space(space)}",
-                                                                     f"+experiment={BASELINE}"])))
+            cfg = compose("train", [f"action={space}", f"+experiment={arm}"])
+            base = compose("train", [f"action={base_space(space)}", f"+experiment={BASELINE}"])
             rows.append({"arm": arm, "space": space, "seeds": 0, "statuses": "not started",
                          "differs": ", ".join(f"`{k}` {b} → {v}" for k, (b, v) in differs(cfg, base).items()),
                          "first_per_seed": "—", "provisional": False,
@@ -388,7 +381,7 @@ def run(a) -> dict:
     arms_runs = [r for r in find_runs(a.runs) if os.path.abspath(r) not in {os.path.abspath(b) for b in baseline}]
     rows, cfgs = [], {}
     for r in baseline + arms_runs:
-        cfg = flat_config(r)
+        cfg = run_config(r)
         arm = BASELINE if r in baseline else cfg.get("experiment_name")
         if arm is None:
             raise AnalysisError(f"{r}: its config has no experiment_name (not trained with +experiment=<arm>); "

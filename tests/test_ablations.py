@@ -30,10 +30,6 @@ ARMS = {  # arm: (what it changes from +experiment=walk, for both spaces unless 
 }
 
 
-def _flat(cfg):
-    return leaves(OmegaConf.to_container(cfg, resolve=False))
-
-
 @pytest.mark.parametrize("space", ["task", "joint"])
 def test_walk_is_the_five_seeds_recipe_and_each_arm_changes_one_thing(space):
     walk = compose("train", [f"action={space}", "+experiment=walk"])
@@ -41,14 +37,14 @@ def test_walk_is_the_five_seeds_recipe_and_each_arm_changes_one_thing(space):
     assert walk.env.max_tilt_deg == 30 and walk.env.init_joint_vel == "zero" and walk.env.workers == 1
     assert walk.ppo.learning_rate == 1e-3 and list(walk.ppo.learning_rate_steps[0]) == [3.01e6, 3e-4]
     # the committed seed runs were trained with exactly this configuration
-    saved = ablations.flat_config(os.path.join(ROOT, "runs", f"{space}_fast_step_s4"))
-    assert ablations.differs(_flat(walk), saved) == {}
+    saved = ablations.run_config(os.path.join(ROOT, "runs", f"{space}_fast_step_s4"))
+    assert ablations.differs(walk, saved) == {}
     for arm, change in ARMS.items():
         cfg = compose("train", [f"+experiment={arm}"] + ([] if arm == "ablate_task_ik" else [f"action={space}"]))
         validate(cfg)
         expect = {k: (b[space] if isinstance(b, dict) else b, v) for k, (b, v) in change.items()}
         expect = {k: bv for k, bv in expect.items() if bv[0] != bv[1]}  # joint space's log σ is −1.5 already
-        assert ablations.differs(_flat(cfg), _flat(walk)) == expect, arm
+        assert ablations.differs(cfg, walk) == expect, arm
         assert cfg.experiment_name == arm
 
 

@@ -195,7 +195,7 @@ def test_resume_records_the_value_an_older_config_was_read_with():
     assert applied_value(saved, "env.init_joint_vel") == "zero"  # what config.env_config reads for old runs
     cfg, changed = resumed_config(saved, given, ["gains.xd_ref_swing", "env.init_joint_vel",
                                                  "ppo.learning_rate_steps", "env.max_tilt_deg"])
-    assert changed == {"gains.xd_ref_swing": [[0.0], [1.0]], "env.init_joint_vel": ["zero", "reference"],
+    assert changed == {"gains.xd_ref_swing": [0.0, [1.0]], "env.init_joint_vel": ["zero", "reference"],
                        "ppo.learning_rate_steps": [[], [[1000, 1e-4]]]}
     assert OmegaConf.select(cfg, "gains.xd_ref_swing") == [1.0]
 

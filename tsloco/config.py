@@ -107,7 +107,13 @@ EXPERIMENT_KEYS = ("experiment_name", "experiment_spaces")
 
 # What a key missing from a saved run's config meant when that run was trained, where it is
 # not today's default (every other missing key means the value conf/ gives it now).
-LEGACY_DEFAULTS = {"env.init_joint_vel": "zero"}  # runs saved before the option: joints at rest
+# What a key meant in a run saved before the key existed: the value the run is read with
+# (env_config, reference_table) and what resume and analysis/ablations.py compare against.
+LEGACY_DEFAULTS = {
+    "env.init_joint_vel": "zero",   # joints at rest
+    "action.frame": "heading",      # the task-space frame before the pelvis frame
+    "reference.library": "default",  # the one library before the bouncing one
+}
 
 
 # --- value kinds: a bad value names its key -------------------------------------------------
@@ -197,7 +203,7 @@ def env_config(cfg) -> EnvConfig:
     e = dict(_plain(cfg.env))
     e.setdefault("init_joint_vel", LEGACY_DEFAULTS["env.init_joint_vel"])
     e["action_scale"] = _plain(cfg.action.scale)
-    e["task_frame"] = cfg.action.get("frame", "heading")
+    e["task_frame"] = cfg.action.get("frame", LEGACY_DEFAULTS["action.frame"])
     return EnvConfig(**e)
 
 
@@ -221,7 +227,7 @@ def reference_table(cfg):
     from tsloco.references import load_library
 
     lib = load_library(path=r.get("path"), phi_ramp=r.get("phi_ramp"), swing_height=r.get("swing_height"),
-                       robot_mass=r.get("robot_mass"), library=r.get("library", "default"))
+                       robot_mass=r.get("robot_mass"), library=r.get("library", LEGACY_DEFAULTS["reference.library"]))
     return RefTable.from_library(lib)
 
 

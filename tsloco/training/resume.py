@@ -20,7 +20,7 @@ import os
 import numpy as np
 from omegaconf import DictConfig, ListConfig, OmegaConf
 
-from tsloco.config import EXPERIMENT_KEYS, ConfigError, env_config, plain
+from tsloco.config import EXPERIMENT_KEYS, LEGACY_DEFAULTS, ConfigError, env_config, plain
 from tsloco.config import leaves as config_leaves
 
 RANDOMIZE_KEYS = tuple(f"randomize.{k}" for k in ("name", "push_force_max", "push_duration", "push_time",
@@ -98,21 +98,24 @@ def _py(value):
 
 def applied_value(cfg: DictConfig, key: str):
     """The value ``key`` had in the run configuration ``cfg``, also where ``cfg`` was saved
-    before the key existed: then the value the run was read with (``env.*`` through
-    :func:`tsloco.config.env_config`, ``gains.*`` the paper's gains, ``ppo.learning_rate_steps`` none)."""
+    before the key existed: then the value the run was read with (:data:`tsloco.config.LEGACY_DEFAULTS`,
+    ``env.*`` through :func:`tsloco.config.env_config`, ``gains.*`` the paper's gains,
+    ``randomize.*`` none, ``ppo.learning_rate_steps`` none); None for any other key."""
     absent = object()
     value = OmegaConf.select(cfg, key, default=absent)
     if value is not absent:
         return _py(value)
-    group, name = key.split(".", 1)
+    if key in LEGACY_DEFAULTS:
+        return LEGACY_DEFAULTS[key]
+    group, _, name = key.partition(".")
     if group == "env":
         value = getattr(env_config(cfg), name, None)
         return _py(list(value)) if isinstance(value, np.ndarray) else value
-    if group == "gains":
-        from tsloco.control.gains import Gains
+    if group == "gains":  # a gain the run's config lacks: the paper's (Gains' default), as conf/ writes it
+        from tsloco.control.gains import PAPER
+        from tsloco.defaults import conf_values
 
-        value = getattr(Gains.from_config(_py(cfg.get("gains"))), name, None)
-        return value if isinstance(value, str) or value is None else [float(v) for v in value]
+        return _py(conf_values(PAPER).get(name))
     if key == "ppo.learning_rate_steps":
         return []
     if group == "randomize":  # runs saved before the group: randomize=none
