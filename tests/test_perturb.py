@@ -163,3 +163,39 @@ def test_randomize_push_pushes_each_episode_once_from_its_own_stream():
     np.testing.assert_array_equal(again.pushes.force_heading, P.force_heading)
     for d in pushed.loop.datas:  # after the pushes: nothing applied
         assert not d.xfrc_applied.any()
+
+
+def test_push_interval_pushes_again_every_interval_with_a_new_force():
+    """``randomize.push_interval``: after the first push (its start drawn in ``push_time``)
+    another begins every interval, each a whole ``push_duration`` long, constant while it
+    lasts, with its own magnitude and direction; between pushes the pelvis is free."""
+    from tsloco.env.randomize import pelvis_body
+
+    env = _env(["randomize=push", "randomize.push_time=[0.05,0.1]", "randomize.push_force_max=60",
+                "randomize.push_interval=0.25"])
+    P, body = env.pushes, pelvis_body(env.loop)
+    assert P.interval == 10 and P.n_steps == 4
+    first = P.start.copy()
+    seen, run = [], env.loop.run
+
+    def recording_run(*a, **k):
+        seen.append(np.array([d.xfrc_applied[body, :3].copy() for d in env.loop.datas]))
+        return run(*a, **k)
+
+    env.loop.run = recording_run
+    for _ in range(30):  # first start in steps 2..4: three pushes, the fourth after step 30
+        _, _, term, tout, _ = env.step_numpy(np.zeros((env.num_envs, 10)))
+        assert not term.any() and not tout.any()
+    f = np.array(seen)  # (step, sim, 3)
+    assert env.stats["pushes"] == 12
+    for e in range(env.num_envs):
+        on = np.flatnonzero(np.linalg.norm(f[:, e], axis=1) > 0)
+        starts = first[e] + np.array([0, 10, 20])
+        np.testing.assert_array_equal(on, (starts[:, None] + np.arange(4)).ravel())
+        pushes = [f[s:s + 4, e] for s in starts]
+        for p in pushes:
+            np.testing.assert_array_equal(p, np.repeat(p[:1], 4, axis=0))
+            assert np.linalg.norm(p[0]) <= 60 + 1e-9 and abs(p[0, 2]) < 1e-9
+        assert len({tuple(np.round(p[0], 9)) for p in pushes}) == 3  # each push drawn anew
+    with pytest.raises(ValueError, match="push_interval"):
+        _env(["randomize=push", "randomize.push_interval=0.05"])  # shorter than the push itself

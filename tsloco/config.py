@@ -128,6 +128,7 @@ INTEGER_KEYS = frozenset({
 NULL_DEFAULT_KINDS = {  # key: kind, for keys whose default is null (null stays valid for them)
     "env.workers": "integer", "env.max_tilt_deg": "number", "train.update_threads": "integer",
     "reference.robot_mass": "number", "sim.weld_height": "number", "sim.floor_friction": "number", "phase": "number",
+    "randomize.push_interval": "number",
 }
 NULLABLE_KEYS = frozenset(NULL_DEFAULT_KINDS) | {"workers"}
 SCALAR_OR_LIST = ("gains.", "action.scale")  # a number here means the same number on every entry

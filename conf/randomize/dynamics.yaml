@@ -9,6 +9,7 @@ name: dynamics
 push_force_max: 0.0          # N; 0 = no pushes
 push_duration: 0.1           # s
 push_time: [0.5, 3.0]        # s
+push_interval: null          # s between an episode's push starts; null = one push per episode
 mass_scale: [0.85, 1.15]     # per body: mass and inertia (Cassie 33 kg: about ±1.5 kg in all)
 damping_scale: [0.5, 1.5]    # per joint, of the MJCF's damping
 floor_friction: [0.4, 1.25]  # the floor's sliding friction (nominal 1.0)

@@ -6,6 +6,7 @@ name: dynamics_push
 push_force_max: 300.0        # N: 30 N s at most, about 0.9 m/s on 33 kg (legged_gym: up to 1 m/s); the sweep pushes 100-300 N
 push_duration: 0.1           # s
 push_time: [0.5, 3.0]        # s
+push_interval: null          # s between an episode's push starts; null = one push per episode
 mass_scale: [0.85, 1.15]
 damping_scale: [0.5, 1.5]
 floor_friction: [0.4, 1.25]

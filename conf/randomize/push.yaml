@@ -8,6 +8,7 @@ name: push
 push_force_max: 200.0  # N
 push_duration: 0.1     # s
 push_time: [0.5, 3.0]  # s after an episode's start (episodes last 3.75 s)
+push_interval: null    # s between an episode's push starts; null = one push per episode
 mass_scale: [1.0, 1.0]     # dynamics off (randomize=dynamics draws them)
 damping_scale: [1.0, 1.0]
 floor_friction: null

@@ -10,7 +10,9 @@ the pelvis's centre of mass (MuJoCo's ``xfrc_applied``), drawn when the episode 
 from its own seeded stream: its start uniform over the policy steps in ``push_time`` (s
 after the episode's start), its magnitude uniform in [0, ``push_force_max``] N, its
 direction uniform in the horizontal plane of the robot's heading frame at the push's
-start; it lasts ``push_duration`` s (whole 25 ms policy steps). The controller never sees it.
+start; it lasts ``push_duration`` s (whole 25 ms policy steps). With ``push_interval`` (s)
+another push begins every ``push_interval`` s after the first, each drawn anew (legged_gym's
+``push_interval_s``). The controller never sees a push.
 
 Dynamics (``dynamics``, ``dynamics_push``): every episode of every simulation draws, from
 another seeded stream, a scale per body for its mass and inertia (``mass_scale``), a scale
@@ -64,6 +66,7 @@ class RandomizeConfig:
     push_force_max: float = 0.0  # N; 0 = no pushes
     push_duration: float = 0.1  # s
     push_time: tuple = (0.5, 3.0)  # s after the episode's start: where a push may begin
+    push_interval: float | None = None  # s between the starts of an episode's pushes; None = one push
     mass_scale: tuple = (1.0, 1.0)  # per body, mass and inertia
     damping_scale: tuple = (1.0, 1.0)  # per joint
     floor_friction: tuple | None = None  # the floor's sliding friction; None = the model's
@@ -81,6 +84,12 @@ class RandomizeConfig:
             raise ValueError(f"randomize.push_time must be [earliest, latest] s with 0 <= earliest <= latest, "
                              f"got {list(self.push_time)}")
         self.push_time = (lo, hi)
+        if self.push_interval is not None:
+            iv = float(self.push_interval)
+            if not (math.isfinite(iv) and iv >= float(self.push_duration)):
+                raise ValueError(f"randomize.push_interval must be null (one push per episode) or s >= "
+                                 f"push_duration ({self.push_duration}), got {self.push_interval}")
+            self.push_interval = iv
         self.mass_scale = _range("mass_scale", self.mass_scale, 0.01)
         self.damping_scale = _range("damping_scale", self.damping_scale, 0.0)
         self.floor_friction = _range("floor_friction", self.floor_friction, 1e-3)
@@ -144,31 +153,44 @@ def set_pelvis_forces(loop, body: int, forces: np.ndarray) -> None:
 
 
 class EpisodePushes:
-    """One random push per episode and simulation (``randomize=push``)."""
+    """Random pushes on the pelvis, per episode and simulation (``randomize=push``): the first
+    begins at a step drawn in ``push_time``; with ``push_interval`` another begins every
+    ``push_interval`` s after it (whole steps), each with its own magnitude and direction."""
 
     def __init__(self, cfg: RandomizeConfig, loop, seed: int, step_dt: float):
         self.cfg, self.loop, self.body = cfg, loop, pelvis_body(loop)
         self.rng = np.random.default_rng([int(seed), 0x9057])  # its own stream: the episodes' draws are unchanged
         self.n_steps = push_steps(cfg.push_duration, step_dt)
         self.first = (first_step_at(cfg.push_time[0], step_dt), last_step_by(cfg.push_time[1], step_dt))
+        self.interval = None if cfg.push_interval is None else push_steps(cfg.push_interval, step_dt)
         n = loop.n
-        self.start = np.full(n, -1, np.int64)  # policy step of the episode at which it begins
-        self.force_heading = np.zeros((n, 3))
-        self.force_world = np.zeros((n, 3))
+        self.start = np.full(n, -1, np.int64)  # episode step at which the next push begins
+        self.until = np.full(n, -1, np.int64)  # episode step at which the push under way ends
+        self.force_heading = np.zeros((n, 3))  # the next push's force
+        self.force_world = np.zeros((n, 3))  # the push under way's force
+
+    def _force(self, e: int) -> None:
+        mag, ang = self.rng.uniform(0.0, self.cfg.push_force_max), self.rng.uniform(0.0, 2 * np.pi)
+        self.force_heading[e] = (mag * np.cos(ang), mag * np.sin(ang), 0.0)
 
     def draw(self, envs) -> None:
         """New pushes for the episodes starting in the simulations ``envs``."""
         for e in np.asarray(envs, np.int64):
             self.start[e] = self.rng.integers(self.first[0], self.first[1] + 1)
-            mag, ang = self.rng.uniform(0.0, self.cfg.push_force_max), self.rng.uniform(0.0, 2 * np.pi)
-            self.force_heading[e] = (mag * np.cos(ang), mag * np.sin(ang), 0.0)
+            self._force(e)
+            self.until[e] = -1
 
     def apply(self, episode_step: np.ndarray) -> int:
         """Set the pelvis forces for the coming policy step; returns how many pushes begin."""
         begin = episode_step == self.start
         if begin.any():
             self.force_world[begin] = heading_forces_to_world(self.loop, self.force_heading)[begin]
-        active = (episode_step >= self.start) & (episode_step < self.start + self.n_steps)
+            self.until[begin] = episode_step[begin] + self.n_steps
+            if self.interval is not None:  # the next push of these episodes
+                for e in np.flatnonzero(begin):
+                    self.start[e] += self.interval
+                    self._force(e)
+        active = episode_step < self.until
         set_pelvis_forces(self.loop, self.body, self.force_world * active[:, None])
         return int(begin.sum())
 

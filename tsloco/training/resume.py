@@ -24,6 +24,7 @@ from tsloco.config import EXPERIMENT_KEYS, LEGACY_DEFAULTS, ConfigError, env_con
 from tsloco.config import leaves as config_leaves
 
 RANDOMIZE_KEYS = tuple(f"randomize.{k}" for k in ("name", "push_force_max", "push_duration", "push_time",
+                                                   "push_interval",
                                                    "mass_scale", "damping_scale", "floor_friction", "delay_ticks"))
 RESUME_KEYS = ("train.iterations", "train.save_every_min", "train.save_interval", "train.torch_threads",
                "train.update_threads",
