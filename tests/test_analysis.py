@@ -342,6 +342,34 @@ def test_walking_bar_over_checkpoints(trained, tmp_path, capsys):
     assert "no checkpoint" in capsys.readouterr().err
 
 
+def test_robustness_curve_over_checkpoints(trained, tmp_path, capsys):
+    """The push sweep per checkpoint: its rows are the sweep's own on that checkpoint, ``all``
+    pools the directions, a re-run evaluates nothing new, other sweep options are refused."""
+    from analysis import robustness, robustness_curve
+
+    task = find_runs([str(trained)])[0]
+    sweep = ["--speeds", "0.5", "--forces", "150", "--directions", "left,right", "--phases", "0",
+             "--seconds", "1", "--push-time", "0.25"]
+    res = robustness_curve.main([task, "--every", "1", *sweep, "--out", str(tmp_path / "rc")])
+    name = os.path.basename(task)
+    table = pd.read_csv(tmp_path / "rc" / f"{name}.csv")
+    assert list(table.iteration) == [2, 2, 2] and list(table.direction) == ["left", "right", "all"]
+    direct = robustness.main(["--policy", os.path.join(task, "checkpoints", "model_2.pt"), *sweep,
+                              "--out", str(tmp_path / "direct")])["summary"].set_index("direction")
+    for d in ("left", "right"):
+        row = table[table.direction == d].iloc[0]
+        assert row.falls == direct.loc[d, "falls"] and row.episodes == direct.loc[d, "episodes"] == 1
+    pooled = table[table.direction == "all"].iloc[0]
+    assert pooled.episodes == 2 and pooled.falls == direct["falls"].sum()
+    assert pooled.survival == pytest.approx(1 - pooled.falls / 2)
+    assert os.path.isfile(tmp_path / "rc" / f"{name}.png") and name in res
+    robustness_curve.main([task, "--every", "1", *sweep, "--out", str(tmp_path / "rc")])  # nothing new
+    assert pd.read_csv(tmp_path / "rc" / f"{name}.csv").equals(table)
+    with pytest.raises(SystemExit):
+        robustness_curve.main([task, "--every", "1", *sweep[:-2], "--push-time", "0.5", "--out", str(tmp_path / "rc")])
+    assert "other sweep options" in capsys.readouterr().err
+
+
 def test_analysis_without_the_cassie_model_says_so(tmp_path):
     r = subprocess.run([sys.executable, os.path.join(ROOT, "analysis", "episode_ends.py"), "--episodes", "1",
                         "--out", str(tmp_path)], capture_output=True, text=True, timeout=300,
