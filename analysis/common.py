@@ -121,6 +121,18 @@ def load_metrics(run: str, required=("iteration", "samples", "wall_time_s", "mea
 
 
 # --- outputs --------------------------------------------------------------------------
+def checkpoint_position(ckpt: str) -> dict:
+    """A checkpoint's file name, training iteration and samples (bad file: AnalysisError)."""
+    from tsloco.runs import CheckpointError, load_checkpoint
+
+    try:
+        state = load_checkpoint(ckpt)
+    except CheckpointError as exc:
+        raise AnalysisError(str(exc)) from None
+    return {"checkpoint": os.path.basename(ckpt), "iteration": int(state.get("iter", 0)),
+            "samples": int((state.get("infos") or {}).get("samples", 0))}
+
+
 def out_dir(path: str | None, name: str) -> str:
     path = path or os.path.join(FIGURES, name)
     os.makedirs(path, exist_ok=True)

@@ -30,8 +30,8 @@ import pandas as pd
 if __package__ in (None, ""):
     sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 from analysis import robustness  # noqa: E402
-from analysis.common import AnalysisError, cli, find_runs, out_dir, save_figure, write_json  # noqa: E402
-from analysis.walking_bar import checkpoints  # noqa: E402
+from analysis.common import AnalysisError, checkpoint_position, cli, find_runs, out_dir, save_figure, write_json  # noqa: E402
+from analysis.walking_bar import pending  # noqa: E402
 
 SWEEP = ("speeds", "forces", "directions", "phases", "push_time", "duration", "seconds", "tol", "seed")
 
@@ -68,12 +68,7 @@ def _options(a) -> dict:
 
 def checkpoint_rows(ckpt: str, a) -> list[dict]:
     """The sweep on one checkpoint: a row per magnitude × direction, and per magnitude ``all``."""
-    from tsloco.runs import CheckpointError, load_checkpoint
-
-    try:
-        state = load_checkpoint(ckpt)
-    except CheckpointError as exc:
-        raise AnalysisError(str(exc)) from None
+    position = checkpoint_position(ckpt)
     tmp = tempfile.mkdtemp(prefix="robustness_curve_")
     try:
         sweep = robustness.parse_args(["--policy", ckpt, "--out", tmp, "--workers", str(a.workers),
@@ -81,22 +76,18 @@ def checkpoint_rows(ckpt: str, a) -> list[dict]:
         summary = robustness.run(sweep)["summary"]
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
-    base = {"checkpoint": os.path.basename(ckpt), "iteration": int(state.get("iter", 0)),
-            "samples": int((state.get("infos") or {}).get("samples", 0))}
     rows = []
     for force, g in summary.groupby("force_N", sort=True):
         parts = [(str(r["direction"]), int(r["episodes"]), int(r["falls"])) for _, r in g.iterrows()]
         if len(parts) > 1:
             parts.append(("all", sum(p[1] for p in parts), sum(p[2] for p in parts)))
-        rows += [{**base, "force_N": float(force), "direction": d, "episodes": n, "falls": f,
+        rows += [{**position, "force_N": float(force), "direction": d, "episodes": n, "falls": f,
                   "survival": 1.0 - f / n} for d, n, f in parts]
     return rows
 
 
 def curve(run: str, a, folder: str) -> pd.DataFrame:
     from tqdm import tqdm
-
-    from tsloco.runs import load_checkpoint
 
     name = os.path.basename(os.path.abspath(run))
     path, meta = os.path.join(folder, f"{name}.csv"), os.path.join(folder, f"{name}.json")
@@ -108,14 +99,8 @@ def curve(run: str, a, folder: str) -> pd.DataFrame:
             raise AnalysisError(f"{path} was made with other sweep options ({made}); give another --out")
     write_json({"run": os.path.abspath(run), "options": _options(a)}, meta)
     done = set(old["iteration"].astype(int)) if len(old) else set()
-    todo = []
-    for c in checkpoints(run, a.every, a.start, latest=not a.skip_latest, stop=a.stop):
-        it = int(load_checkpoint(c).get("iter", 0))
-        if it not in done and it >= a.start and (a.stop is None or it <= a.stop):
-            todo.append(c)
-            done.add(it)
     rows = old.to_dict("records")
-    for c in tqdm(todo, desc=f"push survival {name}", unit="ckpt"):
+    for c in tqdm(pending(run, a, done), desc=f"push survival {name}", unit="ckpt"):
         rows += checkpoint_rows(c, a)
         pd.DataFrame(rows).sort_values(["iteration", "force_N"], kind="stable").to_csv(path, index=False)
     if not rows:

@@ -29,7 +29,8 @@ import pandas as pd
 
 if __package__ in (None, ""):
     sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-from analysis.common import AnalysisError, cli, find_runs, out_dir, save_figure, write_json  # noqa: E402
+from analysis.common import (AnalysisError, checkpoint_position, cli, find_runs, out_dir, save_figure,  # noqa: E402
+                             write_json)
 
 SPEEDS = (0.0, 0.5, 1.0, 1.5, 2.0)
 
@@ -69,16 +70,24 @@ def checkpoints(run: str, every: int, start: int, latest: bool = True, stop: int
     return paths
 
 
+def pending(run: str, a, done: set) -> list[str]:
+    """The checkpoints of ``run`` (:func:`checkpoints` with ``a.every/start/stop/skip_latest``)
+    whose iteration is not in ``done``, one per iteration."""
+    done, todo = set(done), []
+    for c in checkpoints(run, a.every, a.start, latest=not a.skip_latest, stop=a.stop):
+        it = checkpoint_position(c)["iteration"]
+        if it not in done and it >= a.start and (a.stop is None or it <= a.stop):
+            todo.append(c)
+            done.add(it)
+    return todo
+
+
 def bar_row(ckpt: str, a) -> dict:
     """One checkpoint's walking bar as a flat row."""
     from tsloco.eval.api import EvalError, run_eval
     from tsloco.eval.walking import walking_report
-    from tsloco.runs import CheckpointError, load_checkpoint
 
-    try:
-        state = load_checkpoint(ckpt)
-    except CheckpointError as exc:
-        raise AnalysisError(str(exc)) from None
+    position = checkpoint_position(ckpt)
     tmp = tempfile.mkdtemp(prefix="walking_bar_")
     try:
         df, _ = run_eval(ckpt, speeds=a.speeds, seconds=a.seconds, episodes=a.episodes, out_dir=tmp,
@@ -89,8 +98,7 @@ def bar_row(ckpt: str, a) -> dict:
         shutil.rmtree(tmp, ignore_errors=True)
     rep = walking_report(df)
     errs = [s["speed_error"] for s in rep["by_speed"].values()]
-    row = {"checkpoint": os.path.basename(ckpt), "iteration": int(state.get("iter", 0)),
-           "samples": int((state.get("infos") or {}).get("samples", 0)), "walks": rep["walks"],
+    row = {**position, "walks": rep["walks"],
            "falls": rep["falls"], "episodes": rep["episodes"],
            "max_speed_error": float(np.nanmax(errs)) if not all(np.isnan(errs)) else np.nan,
            "max_tilt_deg": rep["max_tilt_deg"]}
@@ -109,15 +117,7 @@ def sweep(run: str, a, folder: str) -> pd.DataFrame:
     old = pd.read_csv(path) if os.path.isfile(path) else pd.DataFrame(columns=["checkpoint", "iteration"])
     done = set(old["iteration"].astype(int)) if len(old) else set()
     rows = [r for r in old.to_dict("records")]
-    from tsloco.runs import load_checkpoint
-
-    todo = []
-    for c in checkpoints(run, a.every, a.start, latest=not a.skip_latest, stop=a.stop):
-        it = int(load_checkpoint(c).get("iter", 0))
-        if it not in done and it >= a.start and (a.stop is None or it <= a.stop):
-            todo.append(c)
-            done.add(it)
-    for c in tqdm(todo, desc=f"walking bar {name}", unit="ckpt"):
+    for c in tqdm(pending(run, a, done), desc=f"walking bar {name}", unit="ckpt"):
         rows.append(bar_row(c, a))
         table = pd.DataFrame(rows).sort_values("iteration").drop_duplicates("iteration", keep="last")
         table.to_csv(path, index=False)  # after every checkpoint: a killed sweep keeps its rows
