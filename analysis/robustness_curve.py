@@ -11,7 +11,8 @@ table made with other sweep options is refused (give another ``--out``).
 Outputs per run, in ``--out`` (default ``outputs/figures/robustness_curve``): ``<run>.csv``
 (one row per checkpoint × push magnitude × direction, and direction ``all`` pooling a
 magnitude's directions: iteration, samples, episodes, falls, survival), ``<run>.json``
-(the sweep options) and ``<run>.png`` (survival against samples, one line per row kind).
+(the sweep options) and ``<run>.png`` (survival against samples, one line per row kind);
+with several runs also ``robustness_curve.png``, their pooled survival side by side.
 
     python analysis/robustness_curve.py runs/task_robust_s0 --every 50 --forces 200 --directions left,right
 """
@@ -127,10 +128,31 @@ def _plot(table: pd.DataFrame, name: str, path: str) -> None:
     save_figure(fig, path)
 
 
+def _compare(tables: dict, path: str) -> None:
+    """Pooled survival of each run against samples, one line per run and magnitude."""
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.8, 4.0))
+    for name, t in tables.items():
+        pooled = t[t["direction"] == "all"] if (t["direction"] == "all").any() else t
+        for force, g in pooled.groupby("force_N", sort=True):
+            ax.plot(g["samples"] / 1e6, g["survival"], "o-", ms=3, label=f"{name} ({force:g} N)")
+    ax.axhline(0.9, color="k", ls=":", lw=0.8)
+    ax.set(xlabel="samples (M)", ylabel="survival", ylim=(-0.05, 1.05),
+           title="push survival per checkpoint (dotted: 90 %)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    save_figure(fig, path)
+
+
 def run(a) -> dict:
     folder = out_dir(a.out, "robustness_curve")
-    return {os.path.basename(os.path.abspath(r)): {"table": curve(r, a, folder), "path": os.path.join(
+    res = {os.path.basename(os.path.abspath(r)): {"table": curve(r, a, folder), "path": os.path.join(
         folder, f"{os.path.basename(os.path.abspath(r))}.csv")} for r in find_runs(a.runs)}
+    if len(res) > 1:
+        _compare({k: v["table"] for k, v in res.items()}, os.path.join(folder, "robustness_curve.png"))
+    return res
 
 
 def report(res: dict) -> None:

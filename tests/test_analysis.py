@@ -368,6 +368,9 @@ def test_robustness_curve_over_checkpoints(trained, tmp_path, capsys):
     with pytest.raises(SystemExit):
         robustness_curve.main([task, "--every", "1", *sweep[:-2], "--push-time", "0.5", "--out", str(tmp_path / "rc")])
     assert "other sweep options" in capsys.readouterr().err
+    both = robustness_curve.main([*find_runs([str(trained)]), "--every", "1", *sweep, "--out", str(tmp_path / "rc")])
+    assert len(both) == 2 and both[name]["table"].equals(table)  # the task run's rows reused
+    assert os.path.isfile(tmp_path / "rc" / "robustness_curve.png")  # the runs side by side
 
 
 def test_analysis_without_the_cassie_model_says_so(tmp_path):
