@@ -105,10 +105,9 @@ def _plain(node):
 # Keys that name a run's experiment (conf/experiment) and do not change what it learns
 EXPERIMENT_KEYS = ("experiment_name", "experiment_spaces")
 
-# What a key missing from a saved run's config meant when that run was trained, where it is
-# not today's default (every other missing key means the value conf/ gives it now).
-# What a key meant in a run saved before the key existed: the value the run is read with
-# (env_config, reference_table) and what resume and analysis/ablations.py compare against.
+# What a key meant in a run saved before the key existed, where that is not today's default:
+# the value the run is read with (env_config, reference_table) and what resume and
+# analysis/ablations.py compare against (training/resume.applied_value).
 LEGACY_DEFAULTS = {
     "env.init_joint_vel": "zero",   # joints at rest
     "action.frame": "heading",      # the task-space frame before the pelvis frame
