@@ -127,7 +127,7 @@ INTEGER_KEYS = frozenset({
 NULL_DEFAULT_KINDS = {  # key: kind, for keys whose default is null (null stays valid for them)
     "env.workers": "integer", "env.max_tilt_deg": "number", "train.update_threads": "integer",
     "reference.robot_mass": "number", "sim.weld_height": "number", "sim.floor_friction": "number", "phase": "number",
-    "randomize.push_interval": "number",
+    "randomize.push_interval": "number", "action.clock": "number",
 }
 NULLABLE_KEYS = frozenset(NULL_DEFAULT_KINDS) | {"workers"}
 SCALAR_OR_LIST = ("gains.", "action.scale")  # a number here means the same number on every entry
@@ -204,6 +204,7 @@ def env_config(cfg) -> EnvConfig:
     e.setdefault("init_joint_vel", LEGACY_DEFAULTS["env.init_joint_vel"])
     e["action_scale"] = _plain(cfg.action.scale)
     e["task_frame"] = cfg.action.get("frame", LEGACY_DEFAULTS["action.frame"])
+    e["clock"] = cfg.action.get("clock")  # runs saved before the clock action: none (None)
     return EnvConfig(**e)
 
 
@@ -253,8 +254,10 @@ def ppo_config(cfg, num_envs: int) -> dict:
         raise ConfigError("ppo.learning_rate_steps needs ppo.schedule: fixed")
     model = {"class_name": "MLPModel", "hidden_dims": list(p["hidden_dims"]), "activation": p["activation"],
              "obs_normalization": bool(p["obs_normalization"])}
+    clock = cfg.action.get("clock")
     return {
         "num_steps_per_env": steps,
+        "num_actions": ACT_DIM + (clock is not None),  # tsloco's (runs.load_actor): 11 with the clock action
         "learning_rate_steps": steps_lr,  # tsloco's (TslocoRunner), not rsl-rl's
         "save_interval": int(cfg.train.save_interval),
         "obs_groups": {"actor": ["policy"], "critic": ["policy"]},

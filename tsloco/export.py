@@ -31,7 +31,7 @@ import warnings
 import torch
 from omegaconf import OmegaConf
 
-from tsloco.env.cassie_env import ACT_DIM, OBS_DIM, OBS_LAYOUT, TICK_DT, TICKS
+from tsloco.env.cassie_env import OBS_DIM, OBS_LAYOUT, TICK_DT, TICKS
 from tsloco.runs import CheckpointError, Run, open_run
 
 OBS_DOC = {
@@ -97,6 +97,9 @@ def sidecar(run: Run, files: dict) -> dict:
     reference = reference_table(cfg)
     plain = lambda node: OmegaConf.to_container(node, resolve=True)  # noqa: E731
     units = ["m"] * 6 + ["rad"] * 4 if action in FOOT_ACTIONS else ["rad"] * 10
+    clock = env_cfg.clock
+    if clock is not None:
+        units.append("1")  # the clock action: a relative phase rate
     return {
         "format": "tsloco-policy/1",
         "paper": "Duan et al., Learning Task Space Actions for Bipedal Locomotion, ICRA 2021",
@@ -106,18 +109,20 @@ def sidecar(run: Run, files: dict) -> dict:
         "input": {"name": "obs", "shape": [None, OBS_DIM], "dtype": "float32", "layout": observation_layout(),
                   "motor_order": list(MOTORS),
                   "normalization": "inside the network" if cfg.ppo.obs_normalization else "none"},
-        "output": {"name": "actions", "shape": [None, ACT_DIM], "dtype": "float32", "range": [-1.0, 1.0],
-                   "order": list(action_names(action)), "units": units,
+        "output": {"name": "actions", "shape": [None, env_cfg.num_actions], "dtype": "float32",
+                   "range": [-1.0, 1.0], "order": list(action_names(action, clock is not None)), "units": units,
                    "scale": [float(v) for v in np.asarray(env_cfg.action_scale)],
-                   "residual": "residual = scale * action; " + _residual_text(action, env_cfg.task_frame,
-                                                                              cfg.gains.get("orient_target", "neutral")),
+                   "residual": "residual = scale * action[0:10]; " + _residual_text(
+                       action, env_cfg.task_frame, cfg.gains.get("orient_target", "neutral")),
                    "deterministic": "tanh of the actor's mean; training noise log_std below is not applied",
                    "log_std": float(cfg.action.log_std)},
         "action_space": action,
         "control": {"policy_hz": 1.0 / (TICKS * TICK_DT), "controller_hz": 1.0 / TICK_DT, "ticks_per_action": TICKS,
                     "hold": "the residual is held for the policy step's ticks; x_ref, F_ref, phi and the "
                             "phase are updated every tick",
-                    "phase": "advanced every tick by dt / period(v_cmd) (reference library)"},
+                    "phase": "advanced every tick by dt / period(v_cmd) (reference library)" if clock is None else
+                             f"advanced every tick by dt * (1 + {clock} * action[10]) / period(v_cmd) (reference "
+                             "library; action[10], the clock action, held for the policy step)"},
         "gains": plain(cfg.gains),
         "actuator": plain(cfg.sim.actuator) if "actuator" in cfg.sim else None,
         "reference": {"config": plain(cfg.reference), "library_hash": reference.hash,

@@ -263,7 +263,7 @@ def load_actor(train_cfg: dict, checkpoint: dict):
 
     cls, kwargs = resolve_class(train_cfg["actor"])
     obs = TensorDict({"policy": torch.zeros(1, OBS_DIM)}, batch_size=[1])
-    actor = cls(obs, {"actor": ["policy"]}, "actor", ACT_DIM, **kwargs)
+    actor = cls(obs, {"actor": ["policy"]}, "actor", int(train_cfg.get("num_actions", ACT_DIM)), **kwargs)
     try:
         actor.load_state_dict(checkpoint["actor_state_dict"], strict=True)
     except RuntimeError as exc:

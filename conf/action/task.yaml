@@ -9,3 +9,8 @@ log_std: -2.5     # fixed (not learned) log sigma of the Gaussian policy
 # pitch/roll) or heading (pelvis yaw only). Zero residuals from the training initial states,
 # 40 episodes: pelvis 48.8 steps, 20 % of steps tilted > 30 deg; heading 37.6 steps, 75 % (docs/training.md, "Deviations and open choices").
 frame: pelvis
+# The clock action (tsloco's option; null = the paper's 10 actions): with a number c in (0, 1) the
+# policy has an 11th output a_c in [-1, 1] that sets the phase rate of its step,
+# dphase/dt = (1 + c * a_c) / T(v_cmd) (PMTG, Iscen et al. 2018). `resume=... action.clock=c`
+# widens a 10-output policy with a zero row (the same gait at first).
+clock: null

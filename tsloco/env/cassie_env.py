@@ -8,6 +8,11 @@ sampled per episode, randomized initial phase and base velocity.
 
 The observation's layout and assembly: :mod:`tsloco.env.observation`.
 
+The clock action (``action.clock``, a tsloco option; null = the paper): an 11th action
+a_c in [−1, 1] sets the phase rate for its policy step, dφ/dt = (1 + clock · a_c) / T(v_cmd),
+as Policies Modulating Trajectory Generators (Iscen et al. 2018) let a policy set its
+generator's frequency: a step can be shortened or lengthened, e.g. to catch a push.
+
 Bad input: a non-finite action ends that episode (flag ``nan_action``, counter
 ``stats["nan_actions"]``); a diverging simulation ends it too (``diverged``);
 training goes on.
@@ -38,10 +43,14 @@ ACT_DIM, TICKS = 10, 50
 TICK_DT = 0.0005  # s: the MJCF's timestep (2 kHz); a policy step is TICKS ticks (40 Hz)
 
 
-def sanitize_actions(actions, n: int | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """What a policy step applies: ``(actions (N, 10), non-finite rows (N,) bool)``, the
-    non-finite rows set to 0 and everything clipped to [−1, 1]. ``n``: the expected N."""
-    a = np.array(actions, dtype=float).reshape(-1 if n is None else n, ACT_DIM)
+def sanitize_actions(actions, n: int | None = None, dim: int = ACT_DIM) -> tuple[np.ndarray, np.ndarray]:
+    """What a policy step applies: ``(actions (N, dim), non-finite rows (N,) bool)``, the
+    non-finite rows set to 0 and everything clipped to [−1, 1]. ``n``: the expected N;
+    ``dim``: 10, or 11 with the clock action."""
+    a = np.array(actions, dtype=float)
+    if a.size % dim or (n is not None and a.size != n * dim):
+        raise ValueError(f"actions of shape {a.shape}: expected {'N' if n is None else n} rows of {dim} values")
+    a = a.reshape(-1 if n is None else n, dim)
     bad = ~np.all(np.isfinite(a), axis=1)
     a[bad] = 0.0
     return np.clip(a, -1.0, 1.0), bad
@@ -67,6 +76,7 @@ class EnvConfig:
     init_joint_vel: str = _train_env("init_joint_vel")  # reference | zero (env/init_state.py)
     action_scale: list = field(default_factory=lambda: [1.0] * ACT_DIM)
     task_frame: str = "heading"  # frame of the task-space controller and its residuals (action.frame)
+    clock: float | None = None  # action.clock: the phase-rate action's range (None: no such action, the paper)
 
     def __post_init__(self):
         if int(self.num_envs) < 1:
@@ -87,8 +97,16 @@ class EnvConfig:
         if self.max_tilt_deg is not None and not 0.0 < float(self.max_tilt_deg) <= 180.0:
             raise ValueError(f"env.max_tilt_deg must be in (0, 180] or null, got {self.max_tilt_deg}")
         check_frame(self.task_frame)
+        if self.clock is not None and not 0.0 < float(self.clock) < 1.0:
+            raise ValueError(f"action.clock must be in (0, 1) (the phase rate's relative range) or null, "
+                             f"got {self.clock}")
         if self.init_joint_vel not in INIT_JOINT_VEL:
             raise ValueError(f"unknown env.init_joint_vel {self.init_joint_vel!r}; valid: {', '.join(INIT_JOINT_VEL)}")
+
+    @property
+    def num_actions(self) -> int:
+        """10 residuals, plus the clock action when ``clock`` is set."""
+        return ACT_DIM + (self.clock is not None)
 
 
 class CassieVecEnv(VecEnv):
@@ -101,7 +119,7 @@ class CassieVecEnv(VecEnv):
         self.action = action
         self.cfg = cfg or EnvConfig()
         self.reward_cfg = reward or RewardConfig()
-        self.num_envs, self.num_actions = int(self.cfg.num_envs), ACT_DIM
+        self.num_envs, self.num_actions = int(self.cfg.num_envs), self.cfg.num_actions
         self.max_episode_length = int(self.cfg.episode_steps)
         self.device = device
         self.loop = BatchLoop(self.num_envs, action, sim, gains, actuator, reference, self.cfg.workers,
@@ -111,7 +129,7 @@ class CassieVecEnv(VecEnv):
                                   on_floor=self.loop.variant.name == "floor", joint_vel=self.cfg.init_joint_vel)
         self.rng = np.random.default_rng(seed)
         self.episode_length_buf = torch.zeros(self.num_envs, dtype=torch.long)
-        self.prev_action = np.zeros((self.num_envs, ACT_DIM))
+        self.prev_action = np.zeros((self.num_envs, self.num_actions))
         self.last_terms: dict[str, np.ndarray] = {}
         self.last_features = np.zeros((self.num_envs, tick_sums.N_FEATURES))
         self.stats = dict(episodes=0, terminated=0, falls=0, tilted=0, nan_actions=0, diverged=0, timeouts=0)
@@ -174,11 +192,14 @@ class CassieVecEnv(VecEnv):
     # --- step --------------------------------------------------------------------------
     def step_numpy(self, actions: np.ndarray):
         """One policy step on numpy arrays: (obs, reward, terminated, time_out, info)."""
-        a, bad = sanitize_actions(actions, self.num_envs)
+        a, bad = sanitize_actions(actions, self.num_envs, self.num_actions)
         reward_cfg = self.reward_cfg
         if self.pushes is not None:
             self.stats["pushes"] += self.pushes.apply(self.episode_length_buf.numpy())
-        self.loop.run(self.cfg.action_scale * a, TICKS, swing_height=reward_cfg.swing_height,
+        period = self.step_period(a)
+        if self.cfg.clock is not None:
+            self.loop.period[:] = period
+        self.loop.run(self.cfg.action_scale * a[:, :ACT_DIM], TICKS, swing_height=reward_cfg.swing_height,
                       swing_vel_weight=reward_cfg.swing_velocity_weight)
         feat = self.loop.features.copy()
         terms = reward_terms(feat, TICKS, a, self.prev_action, reward_cfg)
@@ -197,7 +218,7 @@ class CassieVecEnv(VecEnv):
         vx = feat[:, tick_sums.VX] / TICKS
         info = {"terms": terms, "features": feat, "speed_error": np.abs(vx - self.loop.speed),
                 "cmd_vx": self.loop.speed.copy(), "nan_action": bad, "diverged": diverged, "fell": fell,
-                "tilted": tilted}
+                "tilted": tilted, "period": period}
         done = terminated | time_out
         self.stats["episodes"] += int(done.sum())
         self.stats["terminated"] += int(terminated.sum())
@@ -211,6 +232,15 @@ class CassieVecEnv(VecEnv):
             self._reset_envs(np.flatnonzero(done))
         self._obs = self._observe()
         return self._obs.copy(), reward, terminated, time_out, info
+
+    def step_period(self, a: np.ndarray) -> np.ndarray:
+        """The gait period (s) each simulation's phase advances with in a step of actions
+        ``a``: the loop's (T(v_cmd) of the reference library) or, with the clock action,
+        T(v_cmd) / (1 + clock · a_c)."""
+        if self.cfg.clock is None:
+            return self.loop.period.copy()
+        nominal = np.asarray(self.reference.period(self.loop.speed), float) * np.ones(self.num_envs)
+        return nominal / (1.0 + float(self.cfg.clock) * a[:, ACT_DIM])
 
     def step(self, actions: torch.Tensor):
         obs, reward, terminated, time_out, info = self.step_numpy(actions.detach().cpu().numpy())

@@ -12,7 +12,7 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 
-from tsloco.env.cassie_env import ACT_DIM, OBS_DIM, CassieVecEnv, EnvConfig
+from tsloco.env.cassie_env import OBS_DIM, CassieVecEnv, EnvConfig
 
 
 class CassieGymEnv(gym.Env):
@@ -29,7 +29,7 @@ class CassieGymEnv(gym.Env):
             env_kwargs["episode_steps"] = episode_steps
         self._cfg = EnvConfig(num_envs=1, workers=1, **env_kwargs)
         self.observation_space = gym.spaces.Box(-np.inf, np.inf, (OBS_DIM,), np.float64)
-        self.action_space = gym.spaces.Box(-1.0, 1.0, (ACT_DIM,), np.float32)
+        self.action_space = gym.spaces.Box(-1.0, 1.0, (self._cfg.num_actions,), np.float32)
         self._env: CassieVecEnv | None = None
 
     def _make(self, seed: int) -> CassieVecEnv:

@@ -227,7 +227,7 @@ def evaluate(cfg: DictConfig, out_dir: str, run: Run | None = None):
         starts = [ep.qpos[0, 0, 0:3] for ep in episodes]
         blueprint = episode_blueprint(prefixes, starts=starts, layout=str(cfg.log.get("rerun_layout", "plots")))
         rec = open_recording(rrd, "tsloco_eval", blueprint=blueprint)
-        names = action_names(env.action)
+        names = action_names(env.action, env.cfg.clock is not None)
         for ep, prefix in zip(episodes, prefixes):
             log_episode(rec, env.loop.m, ep, prefix, float(cfg.log.rerun_hz), names, kinematics=kin,
                         floor=env.loop.variant.name != "hung")

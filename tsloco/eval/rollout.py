@@ -18,7 +18,10 @@ the environment's automatic reset). :func:`episode_table` turns an
   ``r_<term>`` belong to the step; ``terminated`` / ``time_out`` mark the episode's
   last step (control rate: its last tick);
 * ``push_x/y/z``: the push on the pelvis during the step (world frame, N; zero without one,
-  :mod:`tsloco.eval.perturb`).
+  :mod:`tsloco.eval.perturb`);
+* ``period``: the gait period (s) the phase advanced with in the step, T(v_cmd), or
+  T(v_cmd) / (1 + clock · a_c) with the clock action (``action.clock``), whose output
+  a_c is ``action_clock`` (NaN without it).
 """
 
 from __future__ import annotations
@@ -44,16 +47,18 @@ _FORCES = [f"{p}_{s}_{c}" for p in ("grf", "fref") for s in "lr" for c in _XYZ]
 COLUMNS = (["episode", "step", "tick", "t", "cmd_vx", "phase", "phi_l", "phi_r",
             "base_x", "base_y", "base_z", "base_vx", "base_vy", "base_vz", "base_qw", "base_qx", "base_qy", "base_qz"]
            + _FEET + _FORCES + [f"action_{i}" for i in range(ACT_DIM)] + ["reward"] + [f"r_{k}" for k in TERMS]
-           + ["terminated", "time_out", "push_x", "push_y", "push_z"])
+           + ["terminated", "time_out", "push_x", "push_y", "push_z", "period", "action_clock"])
 TASK_ACTION_NAMES = ("left_foot_x", "left_foot_y", "left_foot_z", "right_foot_x", "right_foot_y", "right_foot_z",
                      "left_hip_yaw", "left_foot_pitch", "right_hip_yaw", "right_foot_pitch")
 JOINT_ACTION_NAMES = tuple(f"{s}_{j}" for s in ("left", "right")
                            for j in ("hip_roll", "hip_yaw", "hip_pitch", "knee", "foot"))
 
 
-def action_names(action: str) -> tuple[str, ...]:
-    """Action order of conventions.md ("Actions") for ``task`` (and ``task_ik``) or ``joint``."""
-    return TASK_ACTION_NAMES if action in FOOT_ACTIONS else JOINT_ACTION_NAMES
+def action_names(action: str, clock: bool = False) -> tuple[str, ...]:
+    """Action order of conventions.md ("Actions") for ``task`` (and ``task_ik``) or ``joint``;
+    ``clock``: the clock action's ``phase_rate`` last (``action.clock``)."""
+    names = TASK_ACTION_NAMES if action in FOOT_ACTIONS else JOINT_ACTION_NAMES
+    return names + ("phase_rate",) if clock else names
 
 
 @dataclass
@@ -64,19 +69,20 @@ class Episode:
     cmd_vx: float
     action: str  # action space: task | joint
     dt: float  # tick (s)
-    period: float  # gait period at cmd_vx (s)
+    period: float  # gait period at cmd_vx (s), T(v_cmd)
     phase0: np.ndarray  # (S,) phase at each step's first tick
     qpos: np.ndarray  # (S, T, nq) at the start of each tick
     qvel: np.ndarray  # (S, T, nv)
     ref: np.ndarray  # (S, T, N_CHANNELS) reference rows (tsloco.references.table channels), x_ref and F_ref in H
     grf: np.ndarray  # (S, T, 6) measured GRF of each tick, world, L xyz R xyz
     x_target: np.ndarray  # (S, T, 6) x_ref + residual in H (task space; zeros for joint)
-    actions: np.ndarray  # (S, 10) as applied (tsloco.env.cassie_env.sanitize_actions)
+    actions: np.ndarray  # (S, 10), or (S, 11) with the clock action, as applied (cassie_env.sanitize_actions)
     reward: np.ndarray  # (S,)
     terms: dict = field(default_factory=dict)  # r_<term> (S,) each
     terminated: np.ndarray = None  # (S,) bool
     time_out: np.ndarray = None  # (S,) bool
     push: np.ndarray = None  # (S, 3) the push on the pelvis in each step, world frame (N); None: no push
+    step_period: np.ndarray = None  # (S,) the period (s) the phase advanced with in each step; None: `period`
 
     @property
     def steps(self) -> int:
@@ -106,7 +112,7 @@ class LoopTap:
 def rollout(env, policy, n_steps: int, progress: bool = True, desc: str = "eval", push=None) -> list[Episode]:
     """Run every simulation of ``env`` (already reset) for up to ``n_steps`` policy steps.
 
-    ``policy(obs (N, 47)) -> actions (N, 10)``. A simulation's episode ends at its first
+    ``policy(obs (N, 47)) -> actions (N, env.num_actions)``. A simulation's episode ends at its first
     termination (fall, divergence, non-finite action) or time-out. ``push``: a
     :class:`~tsloco.eval.perturb.Push` on every simulation's pelvis (None: none).
     """
@@ -116,7 +122,7 @@ def rollout(env, policy, n_steps: int, progress: bool = True, desc: str = "eval"
     alive = np.ones(n, bool)
     length = np.full(n, n_steps)
     keys = ("qpos", "qvel", "ref", "grf", "x_target")
-    buf = {k: [] for k in keys + ("phase0", "actions", "reward", "terminated", "time_out")}
+    buf = {k: [] for k in keys + ("phase0", "actions", "reward", "terminated", "time_out", "period")}
     terms = {k: [] for k in TERMS}
     speed, period = loop.speed.copy(), loop.period.copy()
     obs = env.observation_array()
@@ -127,7 +133,7 @@ def rollout(env, policy, n_steps: int, progress: bool = True, desc: str = "eval"
             buf["phase0"].append(loop.phase.copy())
             if pusher is not None:
                 forces.append(pusher.before_step(i, alive))
-            a, _ = sanitize_actions(policy(obs))
+            a, _ = sanitize_actions(policy(obs), n, env.num_actions)
             obs, reward, term, tout, info = env.step_numpy(a)
             for k in keys:
                 buf[k].append(tap.last[k].copy())
@@ -135,6 +141,7 @@ def rollout(env, policy, n_steps: int, progress: bool = True, desc: str = "eval"
             buf["reward"].append(reward)
             buf["terminated"].append(term)
             buf["time_out"].append(tout)
+            buf["period"].append(info["period"])
             for k in TERMS:
                 terms[k].append(info["terms"][k])
             ended = alive & (term | tout)
@@ -161,13 +168,14 @@ def rollout(env, policy, n_steps: int, progress: bool = True, desc: str = "eval"
         out.append(Episode(e, float(speed[e]), env.action, loop.dt, float(period[e]), arr["phase0"][e, :S],
                            *(arr[k][e, :S] for k in keys), arr["actions"][e, :S], arr["reward"][e, :S],
                            {k: v[e, :S] for k, v in tarr.items()}, term, tout,
-                           None if pushes is None else pushes[e, :S]))
+                           None if pushes is None else pushes[e, :S], arr["period"][e, :S]))
     return out
 
 
 def episode_table(ep: Episode, kin: Kinematics, rate: str = "policy") -> pd.DataFrame:
     """The rows of one episode (see the module docstring); columns :data:`COLUMNS`."""
     S, T = ep.qpos.shape[:2]
+    step_period = np.full(S, ep.period) if ep.step_period is None else np.asarray(ep.step_period, float)
     if rate == "policy":
         pick = lambda a: a[:, 0]  # noqa: E731  (the step's first tick)
         step, tick = np.arange(S), np.arange(S) * T
@@ -178,7 +186,7 @@ def episode_table(ep: Episode, kin: Kinematics, rate: str = "policy") -> pd.Data
     elif rate == "control":
         pick = lambda a: a.reshape(S * T, *a.shape[2:])  # noqa: E731
         step, tick = np.repeat(np.arange(S), T), np.arange(S * T)
-        phase = (ep.phase0[:, None] + np.arange(T)[None, :] * ep.dt / ep.period).reshape(-1) % 1.0
+        phase = (ep.phase0[:, None] + np.arange(T)[None, :] * ep.dt / step_period[:, None]).reshape(-1) % 1.0
         grf, fref = pick(ep.grf), pick(ep.ref[:, :, F_REF])
         per_step = lambda a: np.repeat(a, T, axis=0)  # noqa: E731
         last = lambda flags: np.repeat(flags, T) & (np.arange(S * T) % T == T - 1)  # noqa: E731
@@ -203,6 +211,8 @@ def episode_table(ep: Episode, kin: Kinematics, rate: str = "policy") -> pd.Data
     acts = per_step(ep.actions)
     for i in range(ACT_DIM):
         cols[f"action_{i}"] = acts[:, i]
+    cols["period"] = per_step(step_period)
+    cols["action_clock"] = acts[:, ACT_DIM] if acts.shape[1] > ACT_DIM else np.full(len(tick), np.nan)
     cols["reward"] = per_step(ep.reward)
     for k in TERMS:
         cols[f"r_{k}"] = per_step(ep.terms[k])

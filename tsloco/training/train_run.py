@@ -56,7 +56,17 @@ def train(cfg: DictConfig) -> str:
     if recorder is not None:
         runner.callbacks.append(recorder)
     if resumed is not None:
-        runner.load_state(resumed.state)
+        from tsloco.training.policy import widen_actions
+
+        try:
+            state, added = widen_actions(resumed.state, runner.alg.actor, runner.alg.optimizer)
+        except ValueError as exc:
+            raise SystemExit(f"error: resume: {exc} (action.clock: null -> a number adds the clock action; "
+                             "a number -> null is refused)") from None
+        if added:
+            print(f"resume: the policy widened from {env.num_actions - added} to {env.num_actions} outputs "
+                  "(new rows zero: the same actions at first)", file=sys.stderr)
+        runner.load_state(state)
         if "ppo.learning_rate" in changed:
             apply_learning_rate(runner.alg, cfg.ppo.learning_rate)
         print(f"resumed {resumed.checkpoint} at iteration {runner.current_learning_iteration}")

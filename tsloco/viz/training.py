@@ -255,7 +255,7 @@ class TrainingRecorder:
         env.reset_all([self.speed], [0.0])
         ep = rollout(env, policy_fn(actor), env.max_episode_length, progress=False)[0]
         times = {"iteration": iteration, **({"samples": samples} if samples is not None else {})}
-        log_episode(self.rec, env.loop.m, ep, f"rollouts/it_{iteration:06d}", self.hz, action_names(env.action),
+        log_episode(self.rec, env.loop.m, ep, f"rollouts/it_{iteration:06d}", self.hz, action_names(env.action, env.cfg.clock is not None),
                     extra_times=times, floor=env.loop.variant.name != "hung")
         self.rec.log(f"rollouts/it_{iteration:06d}/summary", rr.TextDocument(
             f"iteration {iteration}: {ep.steps} steps, {'fell' if ep.terminated[-1] else 'time-out'}, "
