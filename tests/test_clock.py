@@ -134,3 +134,17 @@ def test_resume_adds_the_clock_action_and_refuses_to_remove_it(tmp_path):
     assert os.path.isfile(run / "checkpoints" / "latest.pt")
     r = _train([f"resume={fork}", "action.clock=null", "train.iterations=1"], tmp_path, check=False)
     assert r.returncode != 0 and "cannot be removed" in r.stderr
+    from tsloco.export import export
+
+    doc = export(str(fork), str(tmp_path / "export"), onnx=False)  # the deployment sidecar names the 11th output
+    assert doc["output"]["shape"] == [None, 11] and doc["output"]["order"][-1] == "phase_rate"
+    assert "1 + 0.3 * action[10]" in doc["control"]["phase"]
+
+
+def test_the_gym_env_takes_the_clock_action():
+    import gymnasium as gym
+
+    env = gym.make("tsloco.env:tsloco/Cassie-v0", action="task", reference="standing", clock=0.25, episode_steps=5)
+    assert env.action_space.shape == (11,)
+    env.reset(seed=0, options={"speed": 1.0, "phase": 0.0})
+    env.step(np.zeros(11, np.float32))

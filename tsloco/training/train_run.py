@@ -38,6 +38,9 @@ def train(cfg: DictConfig) -> str:
         resumed = open_resume(cfg.resume, warn=lambda m: print(m, file=sys.stderr))
         run_dir, resume_it = resumed.run_dir, resumed.iteration
         cfg, changed = resumed_config(resumed.config, cfg, override_keys(HydraConfig.get().overrides.task))
+        if changed.get("action.clock", (None, 0))[1] is None:  # refused before anything is written
+            raise SystemExit(f"error: resume: action.clock {changed['action.clock'][0]} -> null: the clock "
+                             "action's output cannot be removed on resume")
         if changed:
             write_config(run_dir, cfg)
             print("resume: " + ", ".join(f"{k} {a} -> {b}" for k, (a, b) in changed.items()), file=sys.stderr)
