@@ -1,0 +1,3 @@
+- +experiment=paper
+- action=joint
+- seed=0

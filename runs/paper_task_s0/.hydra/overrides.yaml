@@ -1,0 +1,3 @@
+- +experiment=paper
+- action=task
+- seed=0
