@@ -23,7 +23,7 @@ from omegaconf import DictConfig, OmegaConf
 from tsloco.sim.actuator import ActuatorConfig
 from tsloco.control.gains import Gains
 from tsloco.defaults import CONF_DIR
-from tsloco.env.cassie_env import ACT_DIM, CassieVecEnv, EnvConfig
+from tsloco.env.cassie_env import ACT_DIM, CassieVecEnv, EnvConfig, num_actions
 from tsloco.env.randomize import RandomizeConfig
 from tsloco.env.rewards import RewardConfig
 from tsloco.sim.batch import ACTIONS
@@ -254,10 +254,9 @@ def ppo_config(cfg, num_envs: int) -> dict:
         raise ConfigError("ppo.learning_rate_steps needs ppo.schedule: fixed")
     model = {"class_name": "MLPModel", "hidden_dims": list(p["hidden_dims"]), "activation": p["activation"],
              "obs_normalization": bool(p["obs_normalization"])}
-    clock = cfg.action.get("clock")
     return {
         "num_steps_per_env": steps,
-        "num_actions": ACT_DIM + (clock is not None),  # tsloco's (runs.load_actor): 11 with the clock action
+        "num_actions": num_actions(cfg.action.get("clock")),  # tsloco's (runs.load_actor)
         "learning_rate_steps": steps_lr,  # tsloco's (TslocoRunner), not rsl-rl's
         "save_interval": int(cfg.train.save_interval),
         "obs_groups": {"actor": ["policy"], "critic": ["policy"]},

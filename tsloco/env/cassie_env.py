@@ -56,6 +56,11 @@ def sanitize_actions(actions, n: int | None = None, dim: int = ACT_DIM) -> tuple
     return np.clip(a, -1.0, 1.0), bad
 
 
+def num_actions(clock: float | None) -> int:
+    """The policy's outputs: 10 residuals, plus the clock action when ``action.clock`` is set."""
+    return ACT_DIM + (clock is not None)
+
+
 def _train_env(name: str):
     """A field whose default is the ``env`` node of ``conf/train.yaml`` (:mod:`tsloco.defaults`)."""
     return field(default_factory=lambda: conf_values("train.yaml", "env")[name])
@@ -105,8 +110,7 @@ class EnvConfig:
 
     @property
     def num_actions(self) -> int:
-        """10 residuals, plus the clock action when ``clock`` is set."""
-        return ACT_DIM + (self.clock is not None)
+        return num_actions(self.clock)
 
 
 class CassieVecEnv(VecEnv):
@@ -239,8 +243,7 @@ class CassieVecEnv(VecEnv):
         T(v_cmd) / (1 + clock · a_c)."""
         if self.cfg.clock is None:
             return self.loop.period.copy()
-        nominal = np.asarray(self.reference.period(self.loop.speed), float) * np.ones(self.num_envs)
-        return nominal / (1.0 + float(self.cfg.clock) * a[:, ACT_DIM])
+        return self.reference.period(self.loop.speed) / (1.0 + float(self.cfg.clock) * a[:, ACT_DIM])
 
     def step(self, actions: torch.Tensor):
         obs, reward, terminated, time_out, info = self.step_numpy(actions.detach().cpu().numpy())
