@@ -112,6 +112,8 @@ LEGACY_DEFAULTS = {
     "env.init_joint_vel": "zero",   # joints at rest
     "action.frame": "heading",      # the task-space frame before the pelvis frame
     "reference.library": "default",  # the one library before the bouncing one
+    "ppo.mirror_loss_coeff": 0.0,   # no mirror loss before the option
+    "ppo.mirror_augment": False,
 }
 
 
@@ -252,6 +254,13 @@ def ppo_config(cfg, num_envs: int) -> dict:
                           f"increasing samples, got {p.get('learning_rate_steps')}")
     if steps_lr and p["schedule"] != "fixed":
         raise ConfigError("ppo.learning_rate_steps needs ppo.schedule: fixed")
+    mirror_coeff, mirror_augment = float(p.get("mirror_loss_coeff", 0.0)), bool(p.get("mirror_augment", False))
+    if not (math.isfinite(mirror_coeff) and mirror_coeff >= 0):
+        raise ConfigError(f"ppo.mirror_loss_coeff must be >= 0 (0 = no mirror loss), got {p['mirror_loss_coeff']}")
+    symmetry = None  # rsl-rl's symmetry extension with tsloco's left-right mirror (tsloco/env/mirror.py)
+    if mirror_coeff > 0 or mirror_augment:
+        symmetry = {"data_augmentation_func": "tsloco.env.mirror:augment", "use_data_augmentation": mirror_augment,
+                    "use_mirror_loss": mirror_coeff > 0, "mirror_loss_coeff": mirror_coeff}
     model = {"class_name": "MLPModel", "hidden_dims": list(p["hidden_dims"]), "activation": p["activation"],
              "obs_normalization": bool(p["obs_normalization"])}
     return {
@@ -267,7 +276,7 @@ def ppo_config(cfg, num_envs: int) -> dict:
                       "clip_param": float(p["clip"]), "gamma": float(p["gamma"]), "lam": float(p["lam"]),
                       "entropy_coef": float(p["entropy_coef"]), "value_loss_coef": float(p["value_loss_coef"]),
                       "max_grad_norm": float(p["max_grad_norm"]), "schedule": p["schedule"],
-                      "desired_kl": float(p["desired_kl"])},
+                      "desired_kl": float(p["desired_kl"]), "symmetry_cfg": symmetry},
         "actor": {**model, "distribution_cfg": {
             "class_name": "tsloco.training.policy:TanhGaussianDistribution", "init_std": float(np.exp(log_std)),
             "std_type": "log", "learn_std": False}},

@@ -17,3 +17,6 @@ value_loss_coef: 1.0
 hidden_dims: [256]            # one hidden layer, actor and critic
 activation: relu
 obs_normalization: true       # running mean/std of the 47 observations (tsloco's choice; the paper is silent)
+mirror_loss_coeff: 0.0        # left-right mirror loss (tsloco's option, rsl-rl's symmetry extension,
+                              # tsloco/env/mirror.py): coeff * |pi(mirror o) - mirror pi(o)|^2; 0 = none (the paper)
+mirror_augment: false         # also learn from every sample's mirror image (symmetry data augmentation)

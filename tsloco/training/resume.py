@@ -4,7 +4,8 @@ A resumed run keeps the configuration its checkpoints were trained with. Only th
 in :data:`RESUME_KEYS` can change on resume: the length of training, resources, logging,
 the Adam step (``ppo.learning_rate``, ``ppo.schedule``) for a lowered step late in
 training, three curriculum keys (``env.init_joint_vel``, ``env.max_tilt_deg``,
-``gains.xd_ref_swing``), the clock action (``action.clock``: null → a number widens the
+``gains.xd_ref_swing``), the left-right mirror loss (``ppo.mirror_loss_coeff``,
+``ppo.mirror_augment``), the clock action (``action.clock``: null → a number widens the
 policy by one output, :func:`tsloco.training.policy.widen_actions`) and ``randomize.*``.
 Any other override is accepted only where it asks for the value
 the run already has (so the run's own command line with ``resume=RUN`` appended works,
@@ -28,15 +29,16 @@ from tsloco.config import leaves as config_leaves
 RANDOMIZE_KEYS = tuple(f"randomize.{k}" for k in ("name", "push_force_max", "push_duration", "push_time",
                                                    "push_interval",
                                                    "mass_scale", "damping_scale", "floor_friction", "delay_ticks"))
+MIRROR_KEYS = ("ppo.mirror_loss_coeff", "ppo.mirror_augment")  # the left-right mirror (env/mirror.py)
 RESUME_KEYS = ("train.iterations", "train.save_every_min", "train.save_interval", "train.torch_threads",
                "train.update_threads",
                "env.workers", "ppo.learning_rate", "ppo.schedule", "ppo.learning_rate_steps", "env.init_joint_vel",
-               "env.max_tilt_deg", "gains.xd_ref_swing", "action.clock",
+               "env.max_tilt_deg", "gains.xd_ref_swing", "action.clock", *MIRROR_KEYS,
                *RANDOMIZE_KEYS,
                "log.rerun_rollout_every", "log.rerun_rollout_speed", "log.rerun_hz")
 # changes to the learning itself (a step-size schedule, a curriculum, randomization): recorded
 RECIPE_KEYS = ("ppo.learning_rate", "ppo.schedule", "ppo.learning_rate_steps", "env.init_joint_vel",
-               "env.max_tilt_deg", "gains.xd_ref_swing", "action.clock",
+               "env.max_tilt_deg", "gains.xd_ref_swing", "action.clock", *MIRROR_KEYS,
                *RANDOMIZE_KEYS)
 
 
