@@ -341,6 +341,35 @@ def test_resume_may_switch_on_pushes(tmp_path):
     assert "randomize.name" in changed, man["resumes"]
 
 
+def test_resume_may_reweight_the_reward_and_the_new_weights_pay(tmp_path):
+    """``resume=<run> reward.weights.base_xvel=…``: a recipe change, recorded; each row's mean
+    step reward is the weighted sum of its logged terms, with the old weights before the
+    resume and the new ones after (the env is rebuilt with them, the critic keeps training)."""
+    import json
+
+    from omegaconf import OmegaConf
+
+    from tsloco.env.rewards import TERMS
+
+    run = tmp_path / "run"
+    _train([*TINY, f"hydra.run.dir={run}"], tmp_path)
+    r = _train([f"resume={run}", "train.iterations=1", "reward.weights.base_xvel=0.6",
+                "reward.scales.base_xvel=6"], tmp_path)
+    assert "reward.weights.base_xvel 0.15 -> 0.6" in r.stderr, r.stderr
+    saved = OmegaConf.load(run / ".hydra" / "config.yaml").reward
+    assert saved.weights.base_xvel == 0.6 and saved.scales.base_xvel == 6
+    old = OmegaConf.to_container(saved.weights)
+    old["base_xvel"] = 0.15
+    for row, weights in zip(_rows(run), (old, saved.weights)):
+        step = sum(weights[k] * float(row[f"r_{k}"]) for k in TERMS)
+        assert float(row["mean_step_reward"]) == pytest.approx(step, rel=1e-6)
+    assert float(_rows(run)[1]["mean_step_reward"]) > float(_rows(run)[1]["r_base_xvel"]) * 0.6
+    changed = json.load(open(run / "manifest.json"))["resumes"][0]["changed"]
+    assert changed == {"reward.weights.base_xvel": [0.15, 0.6], "reward.scales.base_xvel": [3.0, 6]}
+    r = _train([f"resume={run}", "train.iterations=1", "reward.swing_height=0.2"], tmp_path, check=False)
+    assert r.returncode != 0 and "reward.swing_height cannot change on resume" in r.stderr
+
+
 def test_fork_continues_a_run_in_a_new_directory_and_leaves_it_untouched(tmp_path):
     """``resume=<run> fork=<dir>``: a new run directory at the checkpoint (config, metrics up to
     it, the checkpoint, manifest with ``forked_from``) that goes on from there; the source

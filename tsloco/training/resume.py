@@ -6,7 +6,9 @@ the Adam step (``ppo.learning_rate``, ``ppo.schedule``) for a lowered step late 
 training, three curriculum keys (``env.init_joint_vel``, ``env.max_tilt_deg``,
 ``gains.xd_ref_swing``), the left-right mirror loss (``ppo.mirror_loss_coeff``,
 ``ppo.mirror_augment``), the clock action (``action.clock``: null → a number widens the
-policy by one output, :func:`tsloco.training.policy.widen_actions`) and ``randomize.*``.
+policy by one output, :func:`tsloco.training.policy.widen_actions`), ``randomize.*`` and
+the reward table's ``reward.weights.*`` and ``reward.scales.*`` (a fine-tune that pays
+more for one term; the return's scale changes with them, the critic re-learns it).
 Any other override is accepted only where it asks for the value
 the run already has (so the run's own command line with ``resume=RUN`` appended works,
 ``+experiment=<arm>`` and group choices included); a real change is refused, naming each
@@ -25,21 +27,24 @@ from omegaconf import DictConfig, ListConfig, OmegaConf
 
 from tsloco.config import EXPERIMENT_KEYS, LEGACY_DEFAULTS, ConfigError, env_config, plain
 from tsloco.config import leaves as config_leaves
+from tsloco.env.rewards import SCALES, TERMS
 
 RANDOMIZE_KEYS = tuple(f"randomize.{k}" for k in ("name", "push_force_max", "push_duration", "push_time",
                                                    "push_interval",
                                                    "mass_scale", "damping_scale", "floor_friction", "delay_ticks"))
 MIRROR_KEYS = ("ppo.mirror_loss_coeff", "ppo.mirror_augment")  # the left-right mirror (env/mirror.py)
+# the reward table's weights and scales (env/rewards.py), e.g. a heavier speed term for a fine-tune
+REWARD_KEYS = (*(f"reward.weights.{t}" for t in TERMS), *(f"reward.scales.{s}" for s in SCALES))
 RESUME_KEYS = ("train.iterations", "train.save_every_min", "train.save_interval", "train.torch_threads",
                "train.update_threads",
                "env.workers", "ppo.learning_rate", "ppo.schedule", "ppo.learning_rate_steps", "env.init_joint_vel",
                "env.max_tilt_deg", "gains.xd_ref_swing", "action.clock", *MIRROR_KEYS,
-               *RANDOMIZE_KEYS,
+               *RANDOMIZE_KEYS, *REWARD_KEYS,
                "log.rerun_rollout_every", "log.rerun_rollout_speed", "log.rerun_hz")
 # changes to the learning itself (a step-size schedule, a curriculum, randomization): recorded
 RECIPE_KEYS = ("ppo.learning_rate", "ppo.schedule", "ppo.learning_rate_steps", "env.init_joint_vel",
                "env.max_tilt_deg", "gains.xd_ref_swing", "action.clock", *MIRROR_KEYS,
-               *RANDOMIZE_KEYS)
+               *RANDOMIZE_KEYS, *REWARD_KEYS)
 
 
 def override_keys(overrides) -> list[str]:
