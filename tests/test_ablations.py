@@ -27,6 +27,8 @@ ARMS = {  # arm: (what it changes from +experiment=walk, for both spaces unless 
                        "action.frame": ({"task": "pelvis", "joint": "heading"}, "pelvis")},
     "paper": {"ppo.learning_rate": (1e-3, 1e-4), "ppo.learning_rate_steps": ([[3.01e6, 3e-4]], []),
               "env.max_tilt_deg": (30, None)},
+    "ablate_adam_paper": {"ppo.learning_rate": (1e-3, 1e-4), "ppo.learning_rate_steps": ([[3.01e6, 3e-4]], [])},
+    "ablate_no_tilt": {"env.max_tilt_deg": (30, None)},
 }
 
 

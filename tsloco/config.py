@@ -254,7 +254,8 @@ def ppo_config(cfg, num_envs: int) -> dict:
                           f"increasing samples, got {p.get('learning_rate_steps')}")
     if steps_lr and p["schedule"] != "fixed":
         raise ConfigError("ppo.learning_rate_steps needs ppo.schedule: fixed")
-    mirror_coeff, mirror_augment = float(p.get("mirror_loss_coeff", 0.0)), bool(p.get("mirror_augment", False))
+    mirror_coeff = float(p.get("mirror_loss_coeff", LEGACY_DEFAULTS["ppo.mirror_loss_coeff"]))
+    mirror_augment = bool(p.get("mirror_augment", LEGACY_DEFAULTS["ppo.mirror_augment"]))
     if not (math.isfinite(mirror_coeff) and mirror_coeff >= 0):
         raise ConfigError(f"ppo.mirror_loss_coeff must be >= 0 (0 = no mirror loss), got {p['mirror_loss_coeff']}")
     symmetry = None  # rsl-rl's symmetry extension with tsloco's left-right mirror (tsloco/env/mirror.py)
