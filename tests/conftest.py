@@ -21,3 +21,27 @@ def robot():
 @pytest.fixture
 def rng():
     return np.random.default_rng(12345)
+
+
+def pytest_sessionstart(session):
+    """Compile the 2 kHz loop before the first test, once per checkout.
+
+    numba caches the compiled kernels in ``tsloco/**/__pycache__``; a fresh clone compiles
+    them in whichever test first steps a simulation, which takes minutes on 2 busy cores and
+    counts against that test's timeout (``pyproject.toml``). Compiling here, outside every
+    test, keeps the timeouts about the tests. Nothing happens once the cache exists.
+    """
+    root = pathlib.Path(__file__).resolve().parents[1] / "tsloco" / "sim" / "__pycache__"
+    if any(root.glob("batch._run_sim-*.nbi")) or os.environ.get("NUMBA_DISABLE_JIT") == "1":
+        return
+    import time
+
+    from tsloco.env.gym_env import CassieGymEnv
+
+    t0 = time.perf_counter()
+    print("\ncompiling the 2 kHz loop once (numba, cached in tsloco/**/__pycache__) ...", flush=True)
+    for action in ("task", "joint"):
+        env = CassieGymEnv(action=action)
+        env.reset(seed=0)
+        env.step(np.zeros(env.action_space.shape, dtype=np.float32))
+    print(f"compiled in {time.perf_counter() - t0:.0f} s", flush=True)
