@@ -1,0 +1,3 @@
+- +experiment=ablate_adam_paper
+- action=task
+- seed=0
