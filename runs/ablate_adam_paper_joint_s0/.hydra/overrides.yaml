@@ -1,0 +1,3 @@
+- +experiment=ablate_adam_paper
+- action=joint
+- seed=0
