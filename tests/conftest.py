@@ -23,14 +23,17 @@ def rng():
     return np.random.default_rng(12345)
 
 
-def pytest_sessionstart(session):
+def pytest_collection_finish(session):
     """Compile the 2 kHz loop before the first test, once per checkout.
 
     numba caches the compiled kernels in ``tsloco/**/__pycache__``; a fresh clone compiles
     them in whichever test first steps a simulation, which takes minutes on 2 busy cores and
     counts against that test's timeout (``pyproject.toml``). Compiling here, outside every
-    test, keeps the timeouts about the tests. Nothing happens once the cache exists.
+    test, keeps the timeouts about the tests. Nothing happens once the cache exists, nor when
+    no test will run (``--collect-only``, an empty selection).
     """
+    if session.config.option.collectonly or not session.items:
+        return
     root = pathlib.Path(__file__).resolve().parents[1] / "tsloco" / "sim" / "__pycache__"
     if any(root.glob("batch._run_sim-*.nbi")) or os.environ.get("NUMBA_DISABLE_JIT") == "1":
         return
