@@ -1,0 +1,3 @@
+- +experiment=ablate_no_tilt
+- action=task
+- seed=0
