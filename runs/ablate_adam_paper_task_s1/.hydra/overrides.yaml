@@ -1,0 +1,4 @@
+- +experiment=ablate_adam_paper
+- action=task
+- seed=1
+- train.iterations=1600
