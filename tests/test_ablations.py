@@ -29,6 +29,8 @@ ARMS = {  # arm: (what it changes from +experiment=walk, for both spaces unless 
               "env.max_tilt_deg": (30, None)},
     "ablate_adam_paper": {"ppo.learning_rate": (1e-3, 1e-4), "ppo.learning_rate_steps": ([[3.01e6, 3e-4]], [])},
     "ablate_no_tilt": {"env.max_tilt_deg": (30, None)},
+    "ablate_adam_per_sigma": {"ppo.learning_rate": (1e-3, 3.68e-4),
+                              "ppo.learning_rate_steps": ([[3.01e6, 3e-4]], [[3.01e6, 1.10e-4]])},
 }
 
 

@@ -449,3 +449,56 @@ def test_robustness_vary_repeats_the_sweep_per_value(tmp_path, capsys):
     with pytest.raises(SystemExit):
         robustness.main(["--policy", "zero", "--vary", "env.num_envs=1,2", "--out", str(tmp_path)])
     assert "only sim.*" in capsys.readouterr().err
+
+
+# --- policy steps (analysis/policy_steps.py) --------------------------------------------------
+@pytest.fixture(scope="module")
+def saved_every_iteration(tmp_path_factory):
+    """A 2-iteration task-space run with a checkpoint after each iteration."""
+    d = tmp_path_factory.mktemp("steps") / "task_s0"
+    r = subprocess.run([sys.executable, "-m", "tsloco.train", *TINY, "action=task", "train.save_interval=1",
+                        f"hydra.run.dir={d}"], cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr[-2000:]
+    return str(d)
+
+
+def test_policy_step_kl_is_the_gaussian_kl_of_the_two_policies_means(saved_every_iteration):
+    """The KL between two checkpoints on the same observations equals the closed form
+    sum (mu_b - mu_a)^2 / (2 sigma^2) from the deterministic actions and the configured sigma;
+    a checkpoint against itself moves nothing."""
+    from analysis import policy_steps
+    from tsloco.config import ppo_config
+    from tsloco.eval.rollout import policy_fn
+    from tsloco.runs import load_actor, load_checkpoint, saved_config
+
+    cfg = saved_config(saved_every_iteration)
+    train_cfg = ppo_config(cfg, int(cfg.env.num_envs))
+    a, b = (load_actor(train_cfg, load_checkpoint(os.path.join(saved_every_iteration, "checkpoints", f"model_{i}.pt")))
+            for i in (1, 2))
+    obs = np.random.default_rng(0).normal(size=(64, 47))
+    sigma = float(np.exp(cfg.action.log_std))
+    dmu = policy_fn(b)(obs) - policy_fn(a)(obs)
+    s = policy_steps.step_size(a, b, obs)
+    assert s["kl"] == pytest.approx(np.mean(np.sum(dmu ** 2, axis=1)) / (2 * sigma ** 2), rel=1e-4)
+    assert s["sigma"] == pytest.approx(sigma, rel=1e-6) and s["kl"] > 0
+    assert s["dmu_over_sigma"] == pytest.approx(np.sqrt(np.mean(dmu ** 2)) / sigma, rel=1e-4)
+    assert policy_steps.step_size(a, a, obs)["kl"] == 0.0
+
+
+def test_policy_steps_over_checkpoints(saved_every_iteration, tmp_path, capsys):
+    from analysis import policy_steps
+
+    args = [saved_every_iteration, "--every", "1", "--gap", "1", "--envs", "2", "--steps", "4",
+            "--out", str(tmp_path / "ps")]
+    res = policy_steps.main(args)
+    table = pd.read_csv(tmp_path / "ps" / "policy_steps.csv")
+    metrics = pd.read_csv(os.path.join(saved_every_iteration, "metrics.csv"))
+    assert list(zip(table.iteration, table.next_iteration)) == [(1, 2)] and res["evaluated"] == 1
+    assert table.samples.iloc[0] == metrics.samples.iloc[0] and table.observations.iloc[0] == 8
+    assert table.learning_rate.iloc[0] == pytest.approx(metrics.learning_rate.iloc[1])
+    assert table.kl.iloc[0] > 0 and os.path.isfile(tmp_path / "ps" / "policy_steps.png")
+    assert "task" in capsys.readouterr().out
+    assert policy_steps.main(args)["evaluated"] == 0  # already in the table
+    with pytest.raises(SystemExit):
+        policy_steps.main([saved_every_iteration, "--gap", "5", "--out", str(tmp_path / "x")])
+    assert "no pair of checkpoints" in capsys.readouterr().err
