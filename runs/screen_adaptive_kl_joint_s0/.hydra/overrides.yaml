@@ -1,0 +1,7 @@
+- +experiment=walk
+- ppo.schedule=adaptive
+- ppo.learning_rate_steps=[]
+- action=joint
+- seed=0
+- train.iterations=24
+- experiment_name=screen_adaptive_kl

@@ -1,0 +1,3 @@
+- +experiment=ablate_adaptive_kl
+- action=task
+- seed=0
