@@ -1,0 +1,3 @@
+- +experiment=ablate_adam_per_sigma
+- action=task
+- seed=1
