@@ -169,8 +169,8 @@ def run(a) -> dict:
     table = pd.read_csv(csv) if os.path.isfile(csv) else pd.DataFrame(columns=COLUMNS)
     new = []
     for r in runs:
-        done = set(zip(table[table.run == os.path.basename(r)].iteration, table[table.run == os.path.basename(r)]
-                       .next_iteration))
+        mine = table[table.run == os.path.basename(r)]
+        done = set(zip(mine.iteration, mine.next_iteration))
         todo = [p for p in pairs(r, a.every, a.gap, a.start, a.stop) if p not in done]
         if not todo and not done:
             raise AnalysisError(f"{r}: no pair of checkpoints model_<it>.pt, model_<it+{a.gap}>.pt "
