@@ -1,0 +1,4 @@
+- +experiment=ablate_adam_per_sigma
+- action=task
+- seed=3
+- env.workers=1
