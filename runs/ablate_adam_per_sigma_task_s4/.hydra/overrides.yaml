@@ -1,0 +1,4 @@
+- +experiment=ablate_adam_per_sigma
+- action=task
+- seed=4
+- env.workers=1
