@@ -1,0 +1,4 @@
+- +experiment=ablate_init_ref
+- action=joint
+- seed=0
+- env.workers=1
