@@ -13,6 +13,13 @@ speed error and tilt, and per commanded speed its error and tilt) and ``<run>.pn
 (falls, speed error and tilt against samples, with the bar's limits). The report
 gives the first checkpoint that walks and whether every later one does too.
 
+A diagnostic beside the bar: ``max_tilt_late_deg`` (and per speed ``max_tilt_late_<v>``)
+is the tilt after the first second, and ``walks_late_tilt`` the verdict with the tilt
+limit applied only from then on (:func:`tsloco.eval.walking.walking_report`), so a
+table shows which misses are the start transient alone. ``--fill-late`` evaluates again
+the checkpoints of rows written before these columns existed (the evaluation is seeded,
+so the other columns come out as they were; the script checks that they do).
+
     python analysis/walking_bar.py runs/task_fast_step_s0 --every 50
 """
 
@@ -47,6 +54,8 @@ def parse_args(argv=None):
     p.add_argument("--episodes", type=int, default=4, help="episodes per speed")
     p.add_argument("--skip-latest", action="store_true",
                    help="leave latest.pt out (a training still running: it changes every few iterations)")
+    p.add_argument("--fill-late", action="store_true",
+                   help="evaluate again the table's rows that lack the late-tilt columns (their checkpoint must exist)")
     p.add_argument("--out", default=None)
     a = p.parse_args(argv)
     if a.every < 1 or a.episodes < 1 or a.seconds <= 0:
@@ -101,12 +110,46 @@ def bar_row(ckpt: str, a) -> dict:
     row = {**position, "walks": rep["walks"],
            "falls": rep["falls"], "episodes": rep["episodes"],
            "max_speed_error": float(np.nanmax(errs)) if not all(np.isnan(errs)) else np.nan,
-           "max_tilt_deg": rep["max_tilt_deg"]}
+           "max_tilt_deg": rep["max_tilt_deg"], "walks_late_tilt": rep["walks_late_tilt"],
+           "max_tilt_late_deg": rep["max_tilt_late_deg"]}
     for v, s in rep["by_speed"].items():
         row[f"speed_error_{v}"] = s["speed_error"]
         row[f"max_tilt_{v}"] = s["max_tilt_deg"]
+        row[f"max_tilt_late_{v}"] = s["max_tilt_late_deg"]
         row[f"falls_{v}"] = s["falls"]
     return row
+
+
+_BAR = ("walks", "falls", "episodes", "max_speed_error", "max_tilt_deg")
+
+
+def fill_late(run: str, a, rows: list[dict]) -> list[dict]:
+    """Rows without ``max_tilt_late_deg`` evaluated again (:func:`bar_row`), from their
+    checkpoint ``model_<it>.pt``, from ``a.start`` to ``a.stop``; the bar's own columns must
+    come out unchanged."""
+    from tqdm import tqdm
+
+    folder = os.path.join(run, "checkpoints")
+    todo = [i for i, r in enumerate(rows) if pd.isna(r.get("max_tilt_late_deg", np.nan))
+            and r["iteration"] >= a.start and (a.stop is None or r["iteration"] <= a.stop)]
+    missing = [rows[i]["iteration"] for i in todo
+               if not os.path.isfile(os.path.join(folder, f"model_{int(rows[i]['iteration'])}.pt"))]
+    if missing:
+        print(f"{run}: --fill-late skips {len(missing)} rows whose model_<it>.pt is not here "
+              f"(iterations {', '.join(str(int(m)) for m in missing[:8])}{' ...' if len(missing) > 8 else ''})")
+    for i in tqdm([i for i in todo if rows[i]["iteration"] not in missing], desc="late tilt", unit="ckpt"):
+        new = bar_row(os.path.join(folder, f"model_{int(rows[i]['iteration'])}.pt"), a)
+        old = rows[i]
+        for k in _BAR:
+            if k == "walks":
+                same = bool(new[k]) == bool(old[k])
+            else:
+                same = np.isclose(float(new[k]), float(old[k]), rtol=1e-6, atol=1e-6, equal_nan=True)
+            if not same:
+                raise AnalysisError(f"{run} iteration {int(old['iteration'])}: {k} evaluated again is {new[k]}, "
+                                    f"the table has {old[k]}; the evaluation is not reproducing the table")
+        rows[i] = {**old, **new}
+    return rows
 
 
 def sweep(run: str, a, folder: str) -> pd.DataFrame:
@@ -117,6 +160,9 @@ def sweep(run: str, a, folder: str) -> pd.DataFrame:
     old = pd.read_csv(path) if os.path.isfile(path) else pd.DataFrame(columns=["checkpoint", "iteration"])
     done = set(old["iteration"].astype(int)) if len(old) else set()
     rows = [r for r in old.to_dict("records")]
+    if a.fill_late and rows:
+        rows = fill_late(run, a, rows)
+        pd.DataFrame(rows).sort_values("iteration").to_csv(path, index=False)
     for c in tqdm(pending(run, a, done), desc=f"walking bar {name}", unit="ckpt"):
         rows.append(bar_row(c, a))
         table = pd.DataFrame(rows).sort_values("iteration").drop_duplicates("iteration", keep="last")
@@ -135,10 +181,20 @@ def first_walking(table: pd.DataFrame) -> dict:
     w = table["walks"].astype(bool).to_numpy()
     if not w.any():
         return {"first_iteration": None, "first_samples": None, "holds_after": False,
-                "walking": 0, "evaluated": int(len(w))}
+                "walking": 0, "evaluated": int(len(w)), **_late(table)}
     i = int(np.argmax(w))
     return {"first_iteration": int(table["iteration"].iloc[i]), "first_samples": int(table["samples"].iloc[i]),
-            "holds_after": bool(w[i:].all()), "walking": int(w.sum()), "evaluated": int(len(w))}
+            "holds_after": bool(w[i:].all()), "walking": int(w.sum()), "evaluated": int(len(w)),
+            **_late(table)}
+
+
+def _late(table: pd.DataFrame) -> dict:
+    """How many checkpoints miss the bar on the start transient's tilt alone (rows with the column)."""
+    if "walks_late_tilt" not in table:
+        return {"late_only": None}
+    known = table["max_tilt_late_deg"].notna()
+    late = table["walks_late_tilt"].where(known, False).astype(bool) & ~table["walks"].astype(bool)
+    return {"late_only": int(late.sum()), "late_known": int(known.sum())}
 
 
 def _plot(table: pd.DataFrame, name: str, folder: str) -> None:
@@ -181,6 +237,9 @@ def report(res: dict) -> None:
             print(f"{name}: walks first at iteration {r['first_iteration']} ({r['first_samples']:,} samples); "
                   f"{r['walking']} of {r['evaluated']} evaluated checkpoints walk, "
                   f"{'every' if r['holds_after'] else 'not every'} later one -> {r['table']}")
+        if r.get("late_only"):
+            print(f"  {r['late_only']} of the {r['late_known']} checkpoints with the late-tilt columns miss only on "
+                  f"the tilt of the first second")
 
 
 def main(argv=None):

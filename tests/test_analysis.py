@@ -334,6 +334,17 @@ def test_walking_bar_over_checkpoints(trained, tmp_path, capsys):
     assert res[name]["evaluated"] == 1 and os.path.isfile(tmp_path / "wb" / f"{name}.png")
     walking_bar.main(args)  # again: nothing new to evaluate, the table is unchanged
     assert pd.read_csv(tmp_path / "wb" / f"{name}.csv").equals(table)
+    assert table.max_tilt_late_deg.iloc[0] == pytest.approx(direct["max_tilt_late_deg"])
+    late = [c for c in table.columns if "late" in c]
+    assert len(late) == 4 and table.max_tilt_late_deg.iloc[0] <= table.max_tilt_deg.iloc[0]
+    table.drop(columns=late).to_csv(tmp_path / "wb" / f"{name}.csv", index=False)  # a table from before
+    walking_bar.main([*args, "--fill-late"])  # evaluated again: the same row, now with its late columns
+    filled = pd.read_csv(tmp_path / "wb" / f"{name}.csv")
+    pd.testing.assert_frame_equal(filled[table.columns], table)
+    table.drop(columns=late).assign(falls=table.falls + 1).to_csv(tmp_path / "wb" / f"{name}.csv", index=False)
+    with pytest.raises(SystemExit):  # a row the evaluation does not reproduce is an error, not overwritten
+        walking_bar.main([*args, "--fill-late"])
+    assert "falls evaluated again" in capsys.readouterr().err
     with pytest.raises(SystemExit):
         walking_bar.main([str(tmp_path), "--out", str(tmp_path / "x")])
     assert "error:" in capsys.readouterr().err

@@ -210,3 +210,23 @@ def test_walking_report_applies_the_walking_bar():
     rep = walking_report(pd.concat(rows, ignore_index=True))
     assert not rep["walks"] and not rep["no_fall_ok"] and rep["speed_ok"] and rep["tilt_ok"]
     assert not walking_report(pd.concat(rows, ignore_index=True), max_tilt=12.0)["tilt_ok"]
+
+
+def test_walking_report_late_tilt_is_the_tilt_after_the_start_transient():
+    """An episode tilted 20 deg for its first 0.5 s, then 8 deg: the bar misses on tilt, the
+    late-tilt diagnostic (from 1 s) sees 8 deg and would pass; the verdict is unchanged."""
+    from tsloco.eval.walking import format_report, walking_report
+
+    t = np.arange(0, 4, 0.025)
+    tilt = np.radians(np.where(t < 0.5, 20.0, 8.0))
+    df = pd.DataFrame({"episode": 0, "t": t, "cmd_vx": 0.5, "base_vx": 0.5, "base_vy": 0.0,
+                       "base_qw": np.cos(tilt / 2), "base_qx": 0.0, "base_qy": np.sin(tilt / 2), "base_qz": 0.0,
+                       "terminated": False})
+    rep = walking_report(df)
+    assert rep["max_tilt_deg"] == pytest.approx(20.0) and rep["max_tilt_late_deg"] == pytest.approx(8.0)
+    assert not rep["walks"] and not rep["tilt_ok"] and rep["walks_late_tilt"]
+    assert rep["by_speed"]["0.50"]["max_tilt_late_deg"] == pytest.approx(8.0)
+    assert "misses only in the first 1 s: 8.0 deg" in format_report(rep)
+    assert not walking_report(df, late_s=0.25)["walks_late_tilt"]  # 20 deg still in the window
+    slow = df.assign(base_vx=0.2)  # a speed miss is not forgiven by the late tilt
+    assert not walking_report(slow)["walks_late_tilt"]

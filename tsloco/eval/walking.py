@@ -8,6 +8,11 @@ A policy *walks* when its evaluation (``python -m tsloco.eval checkpoint=<run>
   speed being each episode's mean pelvis velocity along its heading after the first
   2 s (as in Figure 2, ``analysis/speed_tracking.py``), averaged over the episodes;
 * the pelvis tilt (angle of its z axis from the vertical) under 15° throughout.
+
+The report also gives, as a diagnostic that does not change the verdict, the tilt after
+the start transient (``late_s``, 1 s: the first steps from the initial state, where some
+policies tilt past 15° and then walk upright) and ``walks_late_tilt``, the verdict with
+the tilt limit applied only from ``late_s`` on.
 """
 
 from __future__ import annotations
@@ -21,8 +26,12 @@ from tsloco.robot.state import heading_yaw, pelvis_tilt_deg
 
 
 def walking_report(df: pd.DataFrame, settle: float = 2.0, speed_tol: float = 0.15, max_tilt: float = 15.0,
-                   no_fall: float = 0.95) -> dict:
-    """Per-speed numbers and the verdict for a rollout table (``rollouts.parquet``)."""
+                   no_fall: float = 0.95, late_s: float = 1.0) -> dict:
+    """Per-speed numbers and the verdict for a rollout table (``rollouts.parquet``).
+
+    ``max_tilt_late_deg`` (overall and per speed) is the tilt from ``late_s`` on, and
+    ``walks_late_tilt`` the verdict with that tilt in place of the whole-episode one: how
+    much of a miss is the start transient. ``walks`` is the bar itself."""
     q = df[["base_qw", "base_qx", "base_qy", "base_qz"]].to_numpy()
     tilt = pelvis_tilt_deg(q)
     psi = heading_yaw(q)
@@ -31,8 +40,10 @@ def walking_report(df: pd.DataFrame, settle: float = 2.0, speed_tol: float = 0.1
     per_ep = []
     for ep, g in d.groupby("episode"):
         late = g[g["t"] >= settle]
+        after = g.loc[g["t"] >= late_s, "tilt_deg"]
         per_ep.append({"episode": int(ep), "cmd_vx": float(g["cmd_vx"].iloc[0]),
                        "fell": bool(g["terminated"].any()), "max_tilt_deg": float(g["tilt_deg"].max()),
+                       "max_tilt_late_deg": float(after.max()) if len(after) else math.nan,
                        "v_forward": float(late["v_forward"].mean()) if len(late) else math.nan})
     eps = pd.DataFrame(per_ep)
     speeds = {}
@@ -40,15 +51,19 @@ def walking_report(df: pd.DataFrame, settle: float = 2.0, speed_tol: float = 0.1
         err = (g["v_forward"] - v).abs()
         speeds[f"{v:.2f}"] = {"episodes": len(g), "falls": int(g["fell"].sum()),
                               "speed_error": float(err.mean()) if err.notna().all() else math.nan,
-                              "max_tilt_deg": float(g["max_tilt_deg"].max())}
+                              "max_tilt_deg": float(g["max_tilt_deg"].max()),
+                              "max_tilt_late_deg": float(g["max_tilt_late_deg"].max())}
     n, falls = len(eps), int(eps["fell"].sum())
     ok_falls = falls <= math.floor((1.0 - no_fall) * n + 1e-9)
     ok_speed = all(s["speed_error"] <= speed_tol for s in speeds.values())
     ok_tilt = float(eps["max_tilt_deg"].max()) < max_tilt
+    late_tilt = float(eps["max_tilt_late_deg"].max())  # nan when no episode lasts late_s
     return {"walks": bool(ok_falls and ok_speed and ok_tilt), "episodes": n, "falls": falls,
             "no_fall_ok": bool(ok_falls), "speed_ok": bool(ok_speed), "tilt_ok": bool(ok_tilt),
-            "max_tilt_deg": float(eps["max_tilt_deg"].max()), "by_speed": speeds,
-            "criteria": {"settle_s": settle, "speed_tol": speed_tol, "max_tilt_deg": max_tilt, "no_fall": no_fall}}
+            "max_tilt_deg": float(eps["max_tilt_deg"].max()), "max_tilt_late_deg": late_tilt,
+            "walks_late_tilt": bool(ok_falls and ok_speed and late_tilt < max_tilt), "by_speed": speeds,
+            "criteria": {"settle_s": settle, "speed_tol": speed_tol, "max_tilt_deg": max_tilt, "no_fall": no_fall,
+                         "late_s": late_s}}
 
 
 def format_report(rep: dict) -> str:
@@ -61,4 +76,7 @@ def format_report(rep: dict) -> str:
                  f"|v - cmd| <= {c['speed_tol']} m/s after {c['settle_s']:g} s at every speed: "
                  f"{'ok' if rep['speed_ok'] else 'no'}; tilt < {c['max_tilt_deg']:g} deg: "
                  f"{'ok' if rep['tilt_ok'] else 'no'})")
+    if not rep["walks"] and rep["walks_late_tilt"]:
+        lines.append(f"(the tilt limit misses only in the first {c['late_s']:g} s: "
+                     f"{rep['max_tilt_late_deg']:.1f} deg after it)")
     return "\n".join(lines)
