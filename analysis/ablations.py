@@ -42,7 +42,10 @@ Outputs in ``--out`` (default ``outputs/figures/ablations``): ``runs.csv``, ``ar
 ``ablations.md`` (the table of docs/results.md), ``ablations.json`` and ``ablations.png``
 (samples to walk per arm, one point per seed, the baseline's mean ± std band behind).
 
-    python analysis/ablations.py runs/ablate_* runs/paper_* --screen 40 --update docs/results.md
+    python analysis/ablations.py runs/ablate_init_ref_* runs/paper_* --screen 40
+
+(docs/results.md gives the command over every arm run that writes its table with
+``--update docs/results.md``; a run not trained with ``+experiment=<arm>`` is refused.)
 """
 
 from __future__ import annotations
