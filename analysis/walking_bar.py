@@ -123,32 +123,41 @@ def bar_row(ckpt: str, a) -> dict:
 _BAR = ("walks", "falls", "episodes", "max_speed_error", "max_tilt_deg")
 
 
-def fill_late(run: str, a, rows: list[dict]) -> list[dict]:
+def _save(rows: list[dict], path: str) -> pd.DataFrame:
+    """The table of ``rows``, one per iteration (the last written wins), sorted, written to ``path``."""
+    table = pd.DataFrame(rows).sort_values("iteration").drop_duplicates("iteration", keep="last")
+    table = table.reset_index(drop=True)
+    table.to_csv(path, index=False)
+    return table
+
+
+def fill_late(run: str, a, rows: list[dict], path: str) -> list[dict]:
     """Rows without ``max_tilt_late_deg`` evaluated again (:func:`bar_row`), from their
     checkpoint ``model_<it>.pt``, from ``a.start`` to ``a.stop``; the bar's own columns must
-    come out unchanged."""
+    come out unchanged. The table at ``path`` is written after every row."""
     from tqdm import tqdm
 
     folder = os.path.join(run, "checkpoints")
-    todo = [i for i, r in enumerate(rows) if pd.isna(r.get("max_tilt_late_deg", np.nan))
-            and r["iteration"] >= a.start and (a.stop is None or r["iteration"] <= a.stop)]
-    missing = [rows[i]["iteration"] for i in todo
-               if not os.path.isfile(os.path.join(folder, f"model_{int(rows[i]['iteration'])}.pt"))]
+    todo, missing = [], []
+    for i, r in enumerate(rows):
+        it = int(r["iteration"])
+        if pd.isna(r.get("max_tilt_late_deg", np.nan)) and it >= a.start and (a.stop is None or it <= a.stop):
+            ckpt = os.path.join(folder, f"model_{it}.pt")
+            if os.path.isfile(ckpt):
+                todo.append((i, ckpt))
+            else:
+                missing.append(str(it))
     if missing:
         print(f"{run}: --fill-late skips {len(missing)} rows whose model_<it>.pt is not here "
-              f"(iterations {', '.join(str(int(m)) for m in missing[:8])}{' ...' if len(missing) > 8 else ''})")
-    for i in tqdm([i for i in todo if rows[i]["iteration"] not in missing], desc="late tilt", unit="ckpt"):
-        new = bar_row(os.path.join(folder, f"model_{int(rows[i]['iteration'])}.pt"), a)
-        old = rows[i]
-        for k in _BAR:
-            if k == "walks":
-                same = bool(new[k]) == bool(old[k])
-            else:
-                same = np.isclose(float(new[k]), float(old[k]), rtol=1e-6, atol=1e-6, equal_nan=True)
-            if not same:
+              f"(iterations {', '.join(missing[:8])}{' ...' if len(missing) > 8 else ''})")
+    for i, ckpt in tqdm(todo, desc="late tilt", unit="ckpt"):
+        new, old = bar_row(ckpt, a), rows[i]
+        for k in _BAR:  # walks as 0/1, the rest as numbers; nan equals nan
+            if not np.isclose(float(new[k]), float(old[k]), rtol=1e-6, atol=1e-6, equal_nan=True):
                 raise AnalysisError(f"{run} iteration {int(old['iteration'])}: {k} evaluated again is {new[k]}, "
                                     f"the table has {old[k]}; the evaluation is not reproducing the table")
         rows[i] = {**old, **new}
+        _save(rows, path)  # after every row: a killed fill keeps its rows
     return rows
 
 
@@ -161,17 +170,13 @@ def sweep(run: str, a, folder: str) -> pd.DataFrame:
     done = set(old["iteration"].astype(int)) if len(old) else set()
     rows = [r for r in old.to_dict("records")]
     if a.fill_late and rows:
-        rows = fill_late(run, a, rows)
-        pd.DataFrame(rows).sort_values("iteration").to_csv(path, index=False)
+        rows = fill_late(run, a, rows, path)
     for c in tqdm(pending(run, a, done), desc=f"walking bar {name}", unit="ckpt"):
         rows.append(bar_row(c, a))
-        table = pd.DataFrame(rows).sort_values("iteration").drop_duplicates("iteration", keep="last")
-        table.to_csv(path, index=False)  # after every checkpoint: a killed sweep keeps its rows
-    table = pd.DataFrame(rows)
-    if not len(table):
+        _save(rows, path)  # after every checkpoint: a killed sweep keeps its rows
+    if not rows:
         raise AnalysisError(f"{run}: no checkpoint at a multiple of --every {a.every} from --start {a.start}")
-    table = table.sort_values("iteration").drop_duplicates("iteration", keep="last").reset_index(drop=True)
-    table.to_csv(path, index=False)
+    table = _save(rows, path)
     _plot(table, name, folder)
     return table
 
