@@ -168,7 +168,7 @@ def sweep(run: str, a, folder: str) -> pd.DataFrame:
     path = os.path.join(folder, f"{name}.csv")
     old = pd.read_csv(path) if os.path.isfile(path) else pd.DataFrame(columns=["checkpoint", "iteration"])
     done = set(old["iteration"].astype(int)) if len(old) else set()
-    rows = [r for r in old.to_dict("records")]
+    rows = old.to_dict("records")
     if a.fill_late and rows:
         rows = fill_late(run, a, rows, path)
     for c in tqdm(pending(run, a, done), desc=f"walking bar {name}", unit="ckpt"):
