@@ -20,8 +20,9 @@ same grid:
   ≤ 5 %, episode length ≥ 95 %, speed error ≤ 0.2 m/s for 5 iterations, from metrics.csv);
 - ``status``: ``holds``, ``cap`` (trained to ``--cap`` samples without a hold),
   ``behind at 3 M`` (its mean episode length around 3 M samples, 2.9–3.1 M, is below every
-  baseline seed's of the same space: the early-stop rule), or ``trained to <n> M`` (none
-  of these yet: in progress, or stopped by hand).
+  baseline seed's of the same space: the early-stop rule; ``, trained to <n> M`` follows, as
+  the rule allows a stop but does not force one), or ``trained to <n> M`` (none of these
+  yet: in progress, or stopped by hand).
 
 The early signal, for runs that have not walked yet: the mean episode length (of 150) at
 0.5, 1, 2 and 3 M samples (± 0.1 M), the arm's mean over its seeds.
@@ -191,14 +192,15 @@ def run_row(run: str, arm: str, a) -> dict:
 
 
 def status(row: dict, baseline_lengths: np.ndarray, cap: float) -> str:
+    trained = f"trained to {row['trained_samples'] / 1e6:.2f} M"
     if not np.isnan(row["hold_samples"]):
         return "holds"
     if row["trained_samples"] >= cap:
         return "cap"
     if (row["arm"] != BASELINE and not np.isnan(row[length_key(3)]) and len(baseline_lengths)
             and row[length_key(3)] < np.nanmin(baseline_lengths)):
-        return "behind at 3 M"
-    return f"trained to {row['trained_samples'] / 1e6:.2f} M"
+        return f"behind at 3 M, {trained}"
+    return trained
 
 
 # --- per arm ----------------------------------------------------------------------------
