@@ -99,8 +99,8 @@ def test_ablation_table_on_synthetic_runs(tmp_path, capsys):
     assert runs.loc["b2", "first_samples"] == 500000 and runs.loc["b2", "bracket_samples"] == 400000
     assert runs.loc["b2", "hold_samples"] == 700000
     assert runs.loc["x1", "first_samples"] == 100000 and runs.loc["x1", "hold_samples"] == 400000
-    assert list(runs["status"][["b0", "x0", "y1"]]) == ["holds", "holds", "cap"]
-    assert runs.loc["y0", "status"] == f"behind at 3 M, trained to {runs.loc['y0', 'trained_samples'] / 1e6:.2f} M"
+    assert list(runs["status"][["b0", "x0", "y0", "y1"]]) == ["holds", "holds", "behind at 3 M, trained to 3.10 M",
+                                                               "cap"]
     assert runs.loc["b1", "status"] == "holds" and runs.loc["b1", "trained_samples"] == 3.1e6
     arms = pd.read_csv(tmp_path / "out" / "arms.csv").set_index("arm")
     assert arms.loc["armx", "differs"] == "`gains.xd_ref_swing` 0.0 → 1.0"
