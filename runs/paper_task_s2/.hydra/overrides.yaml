@@ -1,0 +1,5 @@
+- +experiment=paper
+- action=task
+- seed=2
+- env.workers=1
+- train.iterations=1593
