@@ -174,3 +174,42 @@ def test_an_arm_command_line_composes_with_cfg_job(tmp_path):
     bad = subprocess.run([sys.executable, "-m", "tsloco.train", "+experiment=ablate_nope", "--cfg", "job"],
                          cwd=tmp_path, capture_output=True, text=True)
     assert bad.returncode != 0 and "ablate_orient_ref" in bad.stderr  # the valid arms are listed
+
+
+@pytest.mark.parametrize("log_std", [-2.5, -2.0, -1.5, -0.7])
+def test_matched_recipe_scales_every_adam_step_by_sigma(log_std):
+    """+experiment=matched: the walking recipe's steps (1e-3, then 3e-4 from 3.01 M samples)
+    times sigma / sigma_joint, sigma read from action.log_std, to three significant figures."""
+    cfg = compose("train", ["+experiment=matched", "action=task", f"action.log_std={log_std}"])
+    validate(cfg)
+    ratio = np.exp(log_std) / np.exp(-1.5)
+    assert cfg.ppo.learning_rate == pytest.approx(1e-3 * ratio, rel=5e-3)
+    assert float(f"{cfg.ppo.learning_rate:.3g}") == cfg.ppo.learning_rate
+    (at, lr), = OmegaConf.to_container(cfg.ppo.learning_rate_steps, resolve=True)
+    assert at == 3.01e6 and lr == pytest.approx(3e-4 * ratio, rel=5e-3)
+
+
+@pytest.mark.parametrize("space, run", [("task", "ablate_adam_per_sigma_task_s0"), ("joint", "joint_fast_step_s0")])
+def test_matched_recipe_is_arm_h_in_task_space_and_walk_in_joint_space(space, run):
+    cfg = compose("train", ["+experiment=matched", f"action={space}"])
+    assert ablations.differs(cfg, ablations.run_config(os.path.join(ROOT, "runs", run))) == {}
+    assert cfg.experiment_name == "matched"
+
+
+def test_step_sweep_drops_to_three_tenths_of_its_step():
+    cfg = compose("train", ["+experiment=step", "action=joint", "ppo.learning_rate=3e-3"])
+    validate(cfg)
+    assert OmegaConf.to_container(cfg.ppo.learning_rate_steps, resolve=True) == [[3.01e6, 9e-4]]
+    assert cfg.experiment_name == "step0.003"
+    walk = compose("train", ["+experiment=walk", "action=joint"])
+    assert ablations.differs(compose("train", ["+experiment=step", "action=joint"]), walk) == {}
+
+
+@pytest.mark.parametrize("override, why", [("action.log_std=inf", "action.log_std must be a finite number"),
+                                           ("action.log_std=abc", "action.log_std must be a finite number"),
+                                           ("~action.log_std", "action.log_std is missing")])
+def test_matched_recipe_refuses_a_bad_or_missing_log_std(override, why):
+    from tsloco.config import ConfigError
+
+    with pytest.raises(ConfigError, match=why):
+        validate(compose("train", ["+experiment=matched", "action=task", override]))

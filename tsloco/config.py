@@ -19,7 +19,9 @@ from dataclasses import dataclass
 
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
+from omegaconf.errors import InterpolationResolutionError
 
+import tsloco.resolvers  # noqa: F401  (the recipes' ${tsloco.*} interpolations)
 from tsloco.sim.actuator import ActuatorConfig
 from tsloco.control.gains import Gains
 from tsloco.defaults import CONF_DIR
@@ -193,7 +195,11 @@ def check_kinds(cfg) -> None:
     """:class:`ConfigError` naming the first key whose value is not of its kind
     (``env.num_envs=abc``: "env.num_envs must be an integer, got 'abc'")."""
     kinds = _default_kinds()
-    values = leaves(OmegaConf.to_container(cfg, resolve=True) if isinstance(cfg, DictConfig) else dict(cfg))
+    try:
+        values = leaves(OmegaConf.to_container(cfg, resolve=True) if isinstance(cfg, DictConfig) else dict(cfg))
+    except InterpolationResolutionError as exc:  # a recipe's ${tsloco.*} arithmetic refused its input
+        why = str(exc).splitlines()[0].split("resolving interpolation: ", 1)[-1]
+        raise ConfigError(f"{exc.full_key}: {why}") from None
     for key, value in values.items():
         kind = kinds.get(key)
         msg = kind and kind_error(key, value, kind)

@@ -137,6 +137,8 @@ def saved_config(run_dir: str):
     """The run's ``.hydra/config.yaml`` (the configuration its checkpoints were trained with)."""
     from omegaconf import OmegaConf
 
+    import tsloco.resolvers  # noqa: F401  (a recipe's ${tsloco.*} interpolations in the saved config)
+
     path = os.path.join(run_dir, CONFIG)
     if not os.path.isfile(path):
         raise CheckpointError(f"{run_dir} has no .hydra/config.yaml: not a tsloco training run (its "
