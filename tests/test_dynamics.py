@@ -187,10 +187,15 @@ def test_kernel_reads_mujocos_mass_matrix_entries(robot, rng):
 def test_leg_kernel_compiled_for_cassies_sizes_is_the_generic_one(robot, rng):
     """The 2 kHz leg kernel runs a copy compiled with Cassie's leg sizes as constants
     (``CASSIE_LEG``, loops unrolled). It must give bitwise what the same code gives with
-    the sizes read at run time (the branch any other leg takes), at random states and in
-    both task-space frames."""
-    from tsloco.dynamics.mujoco_compiled import (CASSIE_LEG, LegLayout, MjArrays, _leg_task_dynamics_any,
+    the sizes read at run time, at random states and in both task-space frames."""
+    from numba import njit
+
+    from tsloco.dynamics.mujoco_compiled import (CASSIE_LEG, LegLayout, MjArrays, _leg_task_dynamics_sized,
                                                  leg_task_dynamics_into, leg_work)
+
+    @njit
+    def generic_sizes(data, lay, work, n, nt, na):  # int64 arguments, not constants: no unrolling
+        _leg_task_dynamics_sized(data, lay, work, n, nt, na)
 
     for pelvis_frame in (False, True):
         lay = LegLayout.from_model(robot)._replace(pelvis_frame=pelvis_frame)
@@ -199,6 +204,6 @@ def test_leg_kernel_compiled_for_cassies_sizes_is_the_generic_one(robot, rng):
             d, _ = _mj(robot, *random_state(robot, rng))
             fixed, generic = leg_work(lay), leg_work(lay)
             leg_task_dynamics_into(MjArrays.of(d), lay, fixed)
-            _leg_task_dynamics_any(MjArrays.of(d), lay, generic, *CASSIE_LEG)  # int64 arguments, not constants
+            generic_sizes(MjArrays.of(d), lay, generic, *CASSIE_LEG)
             for name in ("J", "Lam", "grav", "x", "xd"):
                 np.testing.assert_array_equal(getattr(fixed, name), getattr(generic, name), err_msg=name)

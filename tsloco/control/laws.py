@@ -33,7 +33,8 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
+from numba import literally, njit, types
+from numba.extending import overload
 
 from tsloco.dynamics.mujoco_compiled import LegWork, leg_task_dynamics_into, leg_work
 from tsloco.references.table import F_REF, PHI, Q_MOTOR, X_REF, XD_REF
@@ -190,68 +191,108 @@ def controller_work(lay):
 
 
 @njit(cache=True, inline="always")
+def task_ik_torque_into(q, qd, ref, residual, data, lay, gains, work):
+    """``TASK_IK`` of :func:`controller_torque_into`: the joint PD with q_tgt = q_ref + J⁺
+    residual[0:6] (per leg, on hip roll, hip pitch, knee) and q_ref + residual[6:10] on hip
+    yaw and foot."""
+    leg = work.leg
+    leg_task_dynamics_into(data, lay, leg)  # J (and x, for the logs) in the task-space frame
+    x_ref, q_ref = ref[X_REF], ref[Q_MOTOR]
+    for i in range(10):
+        work.q_tgt[i] = q_ref[i]
+    for k in range(2):
+        for r in range(3):
+            work.x_tgt[k, r] = x_ref[3 * k + r] + residual[3 * k + r]
+        dls_step_into(work.a, leg.J[k], residual[3 * k:3 * k + 3], IK_DAMPING, work.A)
+        for n in range(3):
+            work.q_tgt[5 * k + TASK_MOTORS[n]] += work.a[n]
+        work.q_tgt[5 * k + HIP_YAW] += residual[6 + 2 * k]
+        work.q_tgt[5 * k + FOOT] += residual[7 + 2 * k]
+    joint_pd_torque_into(work.tau, q, qd, work.q_tgt, gains.kp_joint, gains.kd_joint)
+
+
+@njit(cache=True, inline="always")
+def task_torque_into(q, qd, ref, residual, data, lay, gains, work):
+    """``TASK`` of :func:`controller_torque_into`: x_target = x_ref + residual[0:6],
+    θ_target = θ_ref + residual[6:10] (θ_ref: θ_neutral, or the reference's hip-yaw and foot
+    angles when ``gains.orient_ref`` is 1), τ = τ_ID + τ_orient."""
+    tau, leg = work.tau, work.leg
+    leg_task_dynamics_into(data, lay, leg)
+    x_ref, F_ref, xd_ref, phi = ref[X_REF], ref[F_REF], ref[XD_REF], ref[PHI]
+    for k in range(2):
+        work.phi[k] = phi[k]
+        for r in range(3):
+            work.x_tgt[k, r] = x_ref[3 * k + r] + residual[3 * k + r]
+            work.F_ref[k, r] = F_ref[3 * k + r]
+            work.xd_ref[k, r] = xd_ref[3 * k + r]
+    if gains.orient_ref[0] != 0.0:  # the reference's IK angles of hip yaw and foot
+        q_ref = ref[Q_MOTOR]
+        for k in range(2):
+            work.theta_tgt[2 * k] = q_ref[5 * k + HIP_YAW] + residual[6 + 2 * k]
+            work.theta_tgt[2 * k + 1] = q_ref[5 * k + FOOT] + residual[7 + 2 * k]
+    else:
+        for i in range(4):
+            work.theta_tgt[i] = gains.theta_neutral[i] + residual[6 + i]
+    task_space_torque_into(tau, leg.J, leg.Lam, leg.grav, leg.x, leg.xd, work.x_tgt, work.F_ref,
+                           work.phi, gains.kp_swing, gains.kd_swing, gains.kp_stance, gains.kd_stance,
+                           work.xd_ref, gains.xd_ref_swing[0], work.a, work.f)
+    orientation_torque_into(work.tau_orient, q, qd, work.theta_tgt, gains.kp_orient, gains.kd_orient)
+    for i in range(10):
+        tau[i] += work.tau_orient[i]
+
+
+@njit(cache=True, inline="always")
+def joint_torque_into(q, qd, ref, residual, gains, work):
+    """``JOINT`` of :func:`controller_torque_into`: τ = K_P (q_ref + residual − q) − K_D q̇."""
+    q_ref = ref[Q_MOTOR]
+    for i in range(10):
+        work.q_tgt[i] = q_ref[i] + residual[i]
+    joint_pd_torque_into(work.tau, q, qd, work.q_tgt, gains.kp_joint, gains.kd_joint)
+
+
+@njit(cache=True)
 def controller_torque_into(mode, q, qd, ref, residual, data, lay, gains, work):
     """Commanded motor torques of one tick into ``work.tau`` (10,), with the feet x in
     ``work.leg.x`` and their targets in ``work.x_tgt`` (2, 3; zero in joint space); ``mode``:
-    ``JOINT``, ``TASK`` or ``TASK_IK`` (module docstring);
-    ``work``: a :class:`ControllerWork`, so nothing is allocated per tick.
+    ``JOINT``, ``TASK`` or ``TASK_IK`` (module docstring: :func:`joint_torque_into`,
+    :func:`task_torque_into`, :func:`task_ik_torque_into`); ``work``: a
+    :class:`ControllerWork`, so nothing is allocated per tick.
 
     ``q``, ``qd``: motor encoders (10,); ``ref``: the reference row at the current phase
     (:mod:`tsloco.references.table` channels); ``residual``: the policy's (10,) in the
     action order of conventions.md; ``data``/``lay``: :class:`~tsloco.dynamics.mujoco_compiled.MjArrays`
     and :class:`~tsloco.dynamics.mujoco_compiled.LegLayout`; ``gains``: :class:`ControlGains`.
-    Task space: x_target = x_ref + residual[0:6], θ_target = θ_ref + residual[6:10] (θ_ref:
-    θ_neutral, or the reference's hip-yaw and foot angles when ``gains.orient_ref`` is 1),
-    τ = τ_ID + τ_orient. Joint space: τ = K_P (q_ref + residual − q) − K_D q̇. Task-space
-    residuals through IK: the joint PD with q_tgt = q_ref + J⁺ residual[0:6] (per leg, on
-    hip roll, hip pitch, knee) and q_ref + residual[6:10] on hip yaw and foot.
+    The 2 kHz loop (:mod:`tsloco.sim.batch`) calls :func:`controller_law` instead, which
+    makes this choice when it compiles.
     """
-    tau = work.tau
-    if mode == TASK_IK:
-        leg = work.leg
-        leg_task_dynamics_into(data, lay, leg)  # J (and x, for the logs) in the task-space frame
-        x_ref, q_ref = ref[X_REF], ref[Q_MOTOR]
-        for i in range(10):
-            work.q_tgt[i] = q_ref[i]
-        for k in range(2):
-            for r in range(3):
-                work.x_tgt[k, r] = x_ref[3 * k + r] + residual[3 * k + r]
-            dls_step_into(work.a, leg.J[k], residual[3 * k:3 * k + 3], IK_DAMPING, work.A)
-            for n in range(3):
-                work.q_tgt[5 * k + TASK_MOTORS[n]] += work.a[n]
-            work.q_tgt[5 * k + HIP_YAW] += residual[6 + 2 * k]
-            work.q_tgt[5 * k + FOOT] += residual[7 + 2 * k]
-        joint_pd_torque_into(tau, q, qd, work.q_tgt, gains.kp_joint, gains.kd_joint)
-        return
     if mode == TASK:
-        leg = work.leg
-        leg_task_dynamics_into(data, lay, leg)
-        x_ref, F_ref, xd_ref, phi = ref[X_REF], ref[F_REF], ref[XD_REF], ref[PHI]
-        for k in range(2):
-            work.phi[k] = phi[k]
-            for r in range(3):
-                work.x_tgt[k, r] = x_ref[3 * k + r] + residual[3 * k + r]
-                work.F_ref[k, r] = F_ref[3 * k + r]
-                work.xd_ref[k, r] = xd_ref[3 * k + r]
-        if gains.orient_ref[0] != 0.0:  # the reference's IK angles of hip yaw and foot
-            q_ref = ref[Q_MOTOR]
-            for k in range(2):
-                work.theta_tgt[2 * k] = q_ref[5 * k + HIP_YAW] + residual[6 + 2 * k]
-                work.theta_tgt[2 * k + 1] = q_ref[5 * k + FOOT] + residual[7 + 2 * k]
-        else:
-            for i in range(4):
-                work.theta_tgt[i] = gains.theta_neutral[i] + residual[6 + i]
-        task_space_torque_into(tau, leg.J, leg.Lam, leg.grav, leg.x, leg.xd, work.x_tgt, work.F_ref,
-                               work.phi, gains.kp_swing, gains.kd_swing, gains.kp_stance, gains.kd_stance,
-                               work.xd_ref, gains.xd_ref_swing[0], work.a, work.f)
-        orientation_torque_into(work.tau_orient, q, qd, work.theta_tgt, gains.kp_orient, gains.kd_orient)
-        for i in range(10):
-            tau[i] += work.tau_orient[i]
-        return
-    q_ref = ref[Q_MOTOR]
-    for i in range(10):
-        work.q_tgt[i] = q_ref[i] + residual[i]
-    joint_pd_torque_into(tau, q, qd, work.q_tgt, gains.kp_joint, gains.kd_joint)
+        task_torque_into(q, qd, ref, residual, data, lay, gains, work)
+    elif mode == TASK_IK:
+        task_ik_torque_into(q, qd, ref, residual, data, lay, gains, work)
+    else:
+        joint_torque_into(q, qd, ref, residual, gains, work)
+
+
+def controller_law(mode, q, qd, ref, residual, data, lay, gains, work):
+    """:func:`controller_torque_into` with the choice of law made when compiling: in compiled
+    code ``mode`` becomes a compile-time constant (``numba.literally``), so the caller (the
+    2 kHz loop) is compiled once per action space with only that space's law in it: no
+    compile time spent on the laws a run does not use."""
+    controller_torque_into(mode, q, qd, ref, residual, data, lay, gains, work)
+
+
+@overload(controller_law)
+def _controller_law(mode, q, qd, ref, residual, data, lay, gains, work):
+    if not isinstance(mode, types.IntegerLiteral):
+        return lambda mode, q, qd, ref, residual, data, lay, gains, work: literally(mode)
+    if mode.literal_value == TASK:
+        return lambda mode, q, qd, ref, residual, data, lay, gains, work: task_torque_into(
+            q, qd, ref, residual, data, lay, gains, work)
+    if mode.literal_value == TASK_IK:
+        return lambda mode, q, qd, ref, residual, data, lay, gains, work: task_ik_torque_into(
+            q, qd, ref, residual, data, lay, gains, work)
+    return lambda mode, q, qd, ref, residual, data, lay, gains, work: joint_torque_into(
+        q, qd, ref, residual, gains, work)
 
 
 @njit(cache=True)

@@ -29,7 +29,7 @@ FREE_LIN, FREE_ROT, BALL, HINGE = 0, 1, 2, 3
 # Cassie's leg: 13 tree dofs, 3 task joints, 8 active dofs (the task joints and the 5
 # loop-dependent ones). The leg kernel is compiled for these sizes as constants, which
 # unrolls its loops: 3.9 → 3.4 µs per call, and 2.2 µs with its helpers inlined (docs/performance.md,
-# "Measured levers"); other sizes run the same code with sizes read at run time.
+# "Measured levers"); LegLayout.from_model refuses a model whose legs have other sizes.
 CASSIE_LEG = (13, 3, 8)
 # Rows of one leg's loop-closure residual c = p1 − p2: its two ``connect`` loops
 # (LegLayout.loop_body) × 3 coordinates.
@@ -90,6 +90,10 @@ class LegLayout(NamedTuple):
         if dep[0] != dep[1] or task[0] != task[1] or 2 * leg_dofs.shape[1] + 6 != m.nv:
             raise ValueError("unexpected Cassie dof layout: the legs differ")
         dep_l, task_l = np.array(dep[0]), np.array(task[0])
+        if (leg_dofs.shape[1], len(task_l), len(task_l) + len(dep_l)) != CASSIE_LEG:
+            raise ValueError(f"the compiled leg kernel is specialized to Cassie's legs (dofs, task joints, "
+                             f"active dofs) = {CASSIE_LEG}; this model's are "
+                             f"{(leg_dofs.shape[1], len(task_l), len(task_l) + len(dep_l))}")
         kind = np.empty(m.nv, np.int64)
         sub = np.zeros(m.nv, np.int64)
         for j in range(m.nv):
@@ -276,18 +280,7 @@ def leg_task_dynamics_into(data, lay, work):
     Γ restricted to the task joints is nonzero only on the task and dependent rows
     ("active" dofs), so only those columns of the Jacobians are formed.
     """
-    n, nt, na = lay.leg_dofs.shape[1], lay.task_l.shape[0], work.active.shape[0]
-    if n == CASSIE_LEG[0] and nt == CASSIE_LEG[1] and na == CASSIE_LEG[2]:
-        _leg_task_dynamics_sized(data, lay, work, CASSIE_LEG[0], CASSIE_LEG[1], CASSIE_LEG[2])
-    else:
-        _leg_task_dynamics_any(data, lay, work, n, nt, na)
-
-
-@njit(cache=True)
-def _leg_task_dynamics_any(data, lay, work, n, nt, na):
-    """The kernel for any leg sizes (read at run time): compiled once, apart, so that
-    the callers that inline :func:`leg_task_dynamics_into` inline one copy, not two."""
-    _leg_task_dynamics_sized(data, lay, work, n, nt, na)
+    _leg_task_dynamics_sized(data, lay, work, CASSIE_LEG[0], CASSIE_LEG[1], CASSIE_LEG[2])
 
 
 @njit(cache=True, inline="always")

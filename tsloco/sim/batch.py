@@ -14,7 +14,8 @@ Per tick and simulation:
 1. ``mj_step1`` (kinematics, mass matrix, …);
 2. reference at the current phase (x_ref, F_ref, φ, q_ref) from the
    :class:`~tsloco.references.table.RefTable`, advanced by dt / period(v_cmd);
-3. the controller (:func:`tsloco.control.laws.controller_torque_into`): task space
+3. the controller (:func:`tsloco.control.laws.controller_law`, compiled for the run's action
+   space only): task space
    x_target = x_ref + residual[0:6], θ_target = θ_neutral + residual[6:10],
    τ = τ_ID + τ_orient; joint space τ = K_P (q_ref + residual − q) − K_D q̇; task residuals
    through IK (``task_ik``): joint PD to q_ref + J⁺ residual;
@@ -32,7 +33,7 @@ import numpy as np
 from numba import njit, prange
 
 from tsloco.control.gains import Gains
-from tsloco.control.laws import MODES, ControlGains, controller_torque_into, controller_work
+from tsloco.control.laws import JOINT, TASK, TASK_IK, ControlGains, controller_law, controller_work
 from tsloco.dynamics.libmujoco import (OBJ_SITE, as_ptr, mj_comPos, mj_crb, mj_kinematics, mj_objectVelocity,
                                       mj_step1, mj_step2, profiler_timers)
 from tsloco.dynamics.mujoco_compiled import LegLayout, MjArrays
@@ -190,7 +191,8 @@ def _run_sim(e, n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, 
             site_vel[k] = vel6[3:6]
         accumulate_features(acc, qpos, qvel, qacc, site_xpos, site_xmat, site_vel, layout.foot_site,
                             ref, opts)
-        controller_torque_into(mode, q, qd, ref, cmd.residual[e], data, layout, gains, work)
+        # only this action space's law is compiled in: ``mode`` is a compile-time constant
+        controller_law(mode, q, qd, ref, cmd.residual[e], data, layout, gains, work)
         heads[e] = actuate_into(applied, work.tau, qd, actuators.tau_max, actuators.omega_max,
                                 line, heads[e], actuators.speed_limit)
         for i in range(10):
@@ -217,18 +219,40 @@ def _run_sim(e, n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, 
     mj_kinematics(m_ptr, d_ptr)  # positions (sites) consistent with the final qpos
 
 
-@njit(parallel=True, cache=True)
-def _run(n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, motors, layout, sums, opts,
-         logs, mode):
+@njit(cache=True, inline="always")
+def _run_all(n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, motors, layout, sums, opts,
+             logs, mode):
     # arrays written by the simulations are unpacked here, outside the prange: numba 0.68
     # silently drops element writes made through a NamedTuple's array attribute inside a
     # prange (tests/test_env.py replays the delay line and phase against the Python path);
     # _run_sim, a plain compiled function, is not affected
     phase, alive, heads = cmd.phase, cmd.alive, delay.heads
     for e in prange(sims.data.shape[0]):
-        if alive[e]:
-            _run_sim(e, n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, motors, layout, sums,
+        if alive[e]:  # np.int64: the prange index's own type would compile _run_sim a second time
+            _run_sim(np.int64(e), n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, motors, layout, sums,
                      opts, logs, mode, phase, alive, heads)
+
+
+# One entry point per action space, its mode a constant: each compiles only its own
+# controller law (laws.controller_law), and only when a run first uses that space.
+@njit(parallel=True, cache=True)
+def _run_task(n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, motors, layout, sums, opts, logs):
+    _run_all(n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, motors, layout, sums, opts, logs, TASK)
+
+
+@njit(parallel=True, cache=True)
+def _run_joint(n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, motors, layout, sums, opts, logs):
+    _run_all(n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, motors, layout, sums, opts, logs, JOINT)
+
+
+@njit(parallel=True, cache=True)
+def _run_task_ik(n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, motors, layout, sums, opts,
+                 logs):
+    _run_all(n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, motors, layout, sums, opts, logs,
+             TASK_IK)
+
+
+RUN = {"task": _run_task, "joint": _run_joint, "task_ik": _run_task_ik}
 
 
 class BatchLoop:
@@ -365,10 +389,9 @@ class BatchLoop:
             self.residual[:] = residual
         logs = self._logs(n_ticks) if log else self._no_logs
         self.use_threads()
-        _run(n_ticks, self.sims, self.cmd, self.reference.table, self.reference.speeds, self.dt,
-             self._control_gains, self.actuators, self.delay, self.motors, self.layout,
-             self.features, TickSumOptions(float(swing_height), bool(swing_vel_weight)), logs,
-             MODES[self.action])
+        RUN[self.action](n_ticks, self.sims, self.cmd, self.reference.table, self.reference.speeds, self.dt,
+                          self._control_gains, self.actuators, self.delay, self.motors, self.layout,
+                          self.features, TickSumOptions(float(swing_height), bool(swing_vel_weight)), logs)
         if log:
             return {"tau": logs.tau, "x": logs.x, "x_target": logs.x_target, "qpos": logs.qpos,
                     "qvel": logs.qvel, "grf": logs.grf, "ref": logs.ref}

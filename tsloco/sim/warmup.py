@@ -1,0 +1,121 @@
+"""The first run in a checkout compiles the 2 kHz loop: say so, and show its progress.
+
+numba compiles the loop of one action space (:data:`tsloco.sim.batch.RUN`, only that
+space's controller law in it), the compiled resets and the observation the first time a
+checkout uses them, and caches them in ``tsloco/**/__pycache__``; later processes load them
+in about a second. :func:`ensure_compiled` finds out from numba's cache index whether that
+is still to come; if so it prints one line saying what compiles, that it happens once, and
+about how long it takes, and compiles under a progress bar (elapsed time against that
+estimate), on a scratch simulation so that the caller's own simulations are untouched.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import threading
+import time
+
+import numpy as np
+
+# First compile of each action space's kernels on 2 cores with the other core busy (seconds,
+# ``python -m tsloco.sim.warmup --fresh``): what the progress bar counts towards.
+EXPECTED_S = {"task": 75, "task_ik": 75, "joint": 45}
+
+
+def kernels(action: str) -> list:
+    """The compiled functions a simulation of ``action`` calls from Python."""
+    from tsloco.env.init_state import reset_envs_into
+    from tsloco.env.observation import _assemble, _base_pose
+    from tsloco.sim.batch import RUN
+
+    return [RUN[action], reset_envs_into, _assemble, _base_pose]
+
+
+def cached(dispatcher) -> bool:
+    """Whether ``dispatcher`` is compiled in this process or has numba's cache index on disk."""
+    if dispatcher.signatures:
+        return True
+    cache = getattr(dispatcher, "_cache", None)
+    path = getattr(getattr(cache, "_cache_file", None), "_index_path", None)
+    return bool(path) and os.path.exists(path)
+
+
+class _ElapsedBar:
+    """A tqdm bar of elapsed seconds against an estimate, advanced by a thread."""
+
+    def __init__(self, desc: str, expected_s: float):
+        from tqdm import tqdm
+
+        self.bar = tqdm(total=int(expected_s), desc=desc, unit="s", file=sys.stderr,
+                        bar_format="{desc}: {bar} {elapsed} of about {total} s")
+        self.done = threading.Event()
+        self.thread = threading.Thread(target=self._tick, daemon=True)
+
+    def _tick(self):
+        t0 = time.monotonic()
+        while not self.done.wait(0.5):
+            self.bar.n = min(int(time.monotonic() - t0), self.bar.total)
+            self.bar.refresh()
+
+    def __enter__(self):
+        self.thread.start()
+        return self
+
+    def __exit__(self, *exc):
+        self.done.set()
+        self.thread.join()
+        self.bar.n = self.bar.total
+        self.bar.close()
+
+
+def ensure_compiled(loop, init) -> bool:
+    """Compile the kernels of ``loop``'s action space (a :class:`~tsloco.sim.batch.BatchLoop`;
+    ``init``: its :class:`~tsloco.env.init_state.InitialStates`) if numba has not cached
+    them yet, saying so first. Returns whether it compiled."""
+    if os.environ.get("NUMBA_DISABLE_JIT") == "1" or all(cached(k) for k in kernels(loop.action)):
+        return False
+    from tsloco.env.observation import base_pose, observe
+    from tsloco.sim.batch import BatchLoop
+
+    expected = EXPECTED_S.get(loop.action, max(EXPECTED_S.values()))
+    print(f"compiling the 2 kHz loop for action={loop.action} (numba): once per checkout, then cached in "
+          f"tsloco/**/__pycache__; about {expected} s on 2 cores", file=sys.stderr, flush=True)
+    with _ElapsedBar(f"compiling action={loop.action}", expected):
+        scratch = BatchLoop(1, loop.action, loop.variant, loop.gains, loop.act_cfg, loop.reference, threads=1,
+                            frame=loop.frame)
+        init.reset_envs(scratch, np.zeros(1, np.int64), np.zeros(1), np.zeros(1), np.zeros((1, 6)))
+        scratch.run(None, 1)
+        observe(scratch)
+        base_pose(scratch)
+    return True
+
+
+def main(argv=None) -> None:
+    """``python -m tsloco.sim.warmup [ACTION ...] [--fresh]``: compile (or time the compile of)
+    the kernels of these action spaces; ``--fresh`` compiles into an empty cache directory."""
+    import argparse
+    import tempfile
+
+    p = argparse.ArgumentParser(description=main.__doc__.split("\n\n")[0])
+    p.add_argument("actions", nargs="*", default=["task", "joint"], choices=sorted(EXPECTED_S))
+    p.add_argument("--fresh", action="store_true", help="time a first compile (empty NUMBA_CACHE_DIR)")
+    a = p.parse_args(argv)
+    if a.fresh:
+        os.environ["NUMBA_CACHE_DIR"] = tempfile.mkdtemp(prefix="tsloco_numba_")
+        from numba.core import config
+
+        config.reload_config()
+    from tsloco.env.init_state import InitialStates
+    from tsloco.references.table import RefTable
+    from tsloco.sim.batch import BatchLoop
+
+    for action in a.actions:
+        t0 = time.perf_counter()
+        loop = BatchLoop(1, action, threads=1)
+        ensure_compiled(loop, InitialStates(loop.m, RefTable.standing(loop.m), np.zeros(6)))
+        print(f"{action}: {time.perf_counter() - t0:.1f} s", flush=True)
+
+
+if __name__ == "__main__":
+    main()
