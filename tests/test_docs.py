@@ -207,3 +207,72 @@ def test_a_renamed_option_is_caught(monkeypatch):
     assert code == 0 and "--samples" in help_text and "--no-such-option" not in help_text
     code, out = _run_module("tsloco.train", ["env.no_such_key=1", "--cfg", "job"])
     assert code != 0 and "no_such_key" in out
+
+
+# A page describes what exists, not the story of its own making: no dates (they belong in
+# CHANGELOG.md), no issue numbers, no work periods, no machines that were lost (a run's
+# history is its runs/<name>/manifest.json). Fenced code blocks are not checked.
+NARRATIVE = [
+    r"\b20\d\d-\d\d-\d\d\b",                                   # an ISO date
+    r"\bissues?\s+#?\d+",                                      # "issue 24"
+    r"(?<![\w/#&])#\d+(?![\w-])",                              # "#47" (not an anchor "#1-sample-...")
+    r"\bsessions?\b",
+    r"\bso\s+far\b",
+    r"\btoday(?:'s)?\b",
+    r"\byesterday\b",
+    r"\b(?:last|to)night\b|\blast\s+night\b",
+    r"\bthis\s+(?:morning|afternoon|evening|week)\b",
+    r"\bstill\s+to\s+(?:run|come|do)\b",
+    r"\bin\s+progress\b",
+    r"\bnot\s+yet\b",
+    r"\bnot\s+on\s+this\s+machine\b",
+    r"\b(?:was|were)\s+lost\b",
+    r"\bwent\s+with\s+(?:the|that|its|this)\s+(?:\w+'s\s+)?machine\b",
+    r"\bcheckpoints\s+start\s+at\b",
+]
+# Known and owned elsewhere: README.md's install paragraph (its first lines) dates the first
+# compile's timing. Drop the date there, then this entry.
+NARRATIVE_KNOWN: set[tuple[str, str]] = set()  # (page, phrase) allowed where it is not narrative
+
+
+def narrative(text: str) -> list[tuple[int, str]]:
+    """(line number, phrase) of every narrative phrase of a markdown text, in order, outside
+    fenced code blocks; a phrase may run over a line break."""
+    lines, fence = [], False
+    for line in text.split("\n"):
+        if line.lstrip().startswith("```"):
+            fence = not fence
+            lines.append("")
+        else:
+            lines.append("" if fence else line)
+    prose = "\n".join(lines)
+    found = [(m.start(), m.group(0)) for p in NARRATIVE for m in re.finditer(p, prose, flags=re.I)]
+    return [(prose.count("\n", 0, start) + 1, re.sub(r"\s+", " ", phrase)) for start, phrase in sorted(found)]
+
+
+@pytest.mark.parametrize("page", PAGES, ids=_rel)
+def test_no_page_tells_the_story_of_its_making(page):
+    found = [(n, phrase) for n, phrase in narrative(page.read_text()) if (_rel(page), phrase) not in NARRATIVE_KNOWN]
+    assert not found, "narrative in the docs (dates go to CHANGELOG.md, a run's history to its manifest.json):\n" + \
+        "\n".join(f"{_rel(page)}:{n}: {phrase!r}" for n, phrase in found)
+
+
+def test_narrative_is_caught():
+    """The check itself: it finds dated headings, issue numbers and work periods, with their
+    line, in prose and across a line break, and leaves code blocks and anchors alone."""
+    text = ("# Results\n\n## Measured 2026-12-18\n\nAs issue 24 says, so\nfar the run (#47) was lost.\n"
+            "See [claim 1](#1-sample-efficiency).\n```bash\npython analysis/x.py   # 2026-12-18, issue 3\n```\n"
+            "Its checkpoints start at it 600, not on this machine; this session.\n")
+    assert narrative(text) == [(3, "2026-12-18"), (5, "issue 24"), (5, "so far"), (6, "#47"), (6, "was lost"),
+                               (11, "checkpoints start at"), (11, "not on this machine"), (11, "session")]
+    assert narrative("The five seeds per space, 2.64 ± 0.33 M samples ([table](#the-table)).\n") == []
+
+
+def test_changelog():
+    """CHANGELOG.md: dated sections, newest first, one line per change, no issue numbers."""
+    text = (ROOT / "CHANGELOG.md").read_text()
+    dates = re.findall(r"^## (20\d\d-\d\d-\d\d)$", text, flags=re.M)
+    assert dates and dates == sorted(set(dates), reverse=True)
+    body = text[text.index("\n## "):]
+    assert all(line.startswith(("## ", "- ")) for line in body.splitlines() if line.strip())
+    assert not re.search(r"\bissues?\s+#?\d+|(?<![\w/#&])#\d+(?![\w-])", text, flags=re.I)

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import os
 import sys
-import threading
 import time
 
 import numpy as np
@@ -42,29 +41,42 @@ def cached(dispatcher) -> bool:
 
 
 class _ElapsedBar:
-    """A tqdm bar of elapsed seconds against an estimate, advanced by a thread."""
+    """A tqdm bar of elapsed seconds against an estimate. numba holds the GIL while it
+    compiles, so the bar is advanced from numba's own compiler-pass events (a thread would
+    seldom run), at most twice a second."""
 
     def __init__(self, desc: str, expected_s: float):
+        from numba.core import event
         from tqdm import tqdm
 
         self.bar = tqdm(total=int(expected_s), desc=desc, unit="s", file=sys.stderr,
                         bar_format="{desc}: {bar} {elapsed} of about {total} s")
-        self.done = threading.Event()
-        self.thread = threading.Thread(target=self._tick, daemon=True)
+        self.t0 = self.shown = time.monotonic()
+        bar = self
 
-    def _tick(self):
-        t0 = time.monotonic()
-        while not self.done.wait(0.5):
-            self.bar.n = min(int(time.monotonic() - t0), self.bar.total)
-            self.bar.refresh()
+        class Tick(event.Listener):
+            def on_start(self, ev):
+                pass
+
+            def on_end(self, ev):
+                now = time.monotonic()
+                if now - bar.shown >= 0.5:
+                    bar.shown = now
+                    bar.bar.n = min(int(now - bar.t0), bar.bar.total)
+                    bar.bar.refresh()
+
+        self.listener = Tick()
 
     def __enter__(self):
-        self.thread.start()
+        from numba.core import event
+
+        event.register("numba:run_pass", self.listener)
         return self
 
     def __exit__(self, *exc):
-        self.done.set()
-        self.thread.join()
+        from numba.core import event
+
+        event.unregister("numba:run_pass", self.listener)
         self.bar.n = self.bar.total
         self.bar.close()
 
