@@ -184,26 +184,21 @@ def test_kernel_reads_mujocos_mass_matrix_entries(robot, rng):
         assert np.all(dense[lay.M_adr < 0] == 0.0)
 
 
-def test_leg_kernel_compiled_for_cassies_sizes_is_the_generic_one(robot, rng):
-    """The 2 kHz leg kernel runs a copy compiled with Cassie's leg sizes as constants
-    (``CASSIE_LEG``, loops unrolled). It must give bitwise what the same code gives with
-    the sizes read at run time, at random states and in both task-space frames."""
-    from numba import njit
 
-    from tsloco.dynamics.mujoco_compiled import (CASSIE_LEG, LegLayout, MjArrays, _leg_task_dynamics_sized,
-                                                 leg_task_dynamics_into, leg_work)
 
-    @njit
-    def generic_sizes(data, lay, work, n, nt, na):  # int64 arguments, not constants: no unrolling
-        _leg_task_dynamics_sized(data, lay, work, n, nt, na)
+def test_leg_layout_refuses_legs_of_other_sizes(robot):
+    """The compiled leg kernel is specialized to Cassie's leg sizes (``CASSIE_LEG``, its loops
+    unrolled); a model with another leg gets a clear error, not wrong torques."""
 
-    for pelvis_frame in (False, True):
-        lay = LegLayout.from_model(robot)._replace(pelvis_frame=pelvis_frame)
-        assert (lay.leg_dofs.shape[1], lay.task_l.shape[0], lay.task_l.shape[0] + lay.dep_l.shape[0]) == CASSIE_LEG
-        for _ in range(3):
-            d, _ = _mj(robot, *random_state(robot, rng))
-            fixed, generic = leg_work(lay), leg_work(lay)
-            leg_task_dynamics_into(MjArrays.of(d), lay, fixed)
-            generic_sizes(MjArrays.of(d), lay, generic, *CASSIE_LEG)
-            for name in ("J", "Lam", "grav", "x", "xd"):
-                np.testing.assert_array_equal(getattr(fixed, name), getattr(generic, name), err_msg=name)
+    from tsloco.dynamics import mujoco_compiled
+    from tsloco.dynamics.mujoco_compiled import CASSIE_LEG, LegLayout
+
+    lay = LegLayout.from_model(robot)
+    assert (lay.leg_dofs.shape[1], lay.task_l.shape[0], lay.task_l.shape[0] + lay.dep_l.shape[0]) == CASSIE_LEG
+    saved = mujoco_compiled.CASSIE_LEG
+    try:
+        mujoco_compiled.CASSIE_LEG = (12, 3, 8)  # as if the kernel were specialized to another leg
+        with pytest.raises(ValueError, match="specialized to Cassie's legs"):
+            LegLayout.from_model(robot)
+    finally:
+        mujoco_compiled.CASSIE_LEG = saved

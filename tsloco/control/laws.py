@@ -250,7 +250,6 @@ def joint_torque_into(q, qd, ref, residual, gains, work):
     joint_pd_torque_into(work.tau, q, qd, work.q_tgt, gains.kp_joint, gains.kd_joint)
 
 
-@njit(cache=True)
 def controller_torque_into(mode, q, qd, ref, residual, data, lay, gains, work):
     """Commanded motor torques of one tick into ``work.tau`` (10,), with the feet x in
     ``work.leg.x`` and their targets in ``work.x_tgt`` (2, 3; zero in joint space); ``mode``:
@@ -262,8 +261,9 @@ def controller_torque_into(mode, q, qd, ref, residual, data, lay, gains, work):
     (:mod:`tsloco.references.table` channels); ``residual``: the policy's (10,) in the
     action order of conventions.md; ``data``/``lay``: :class:`~tsloco.dynamics.mujoco_compiled.MjArrays`
     and :class:`~tsloco.dynamics.mujoco_compiled.LegLayout`; ``gains``: :class:`ControlGains`.
-    The 2 kHz loop (:mod:`tsloco.sim.batch`) calls :func:`controller_law` instead, which
-    makes this choice when it compiles.
+    A Python function: the choice is made here, so that only the law a caller uses is
+    compiled; the 2 kHz loop (:mod:`tsloco.sim.batch`) calls :func:`controller_law`, which
+    makes the same choice when it compiles.
     """
     if mode == TASK:
         task_torque_into(q, qd, ref, residual, data, lay, gains, work)
@@ -295,7 +295,6 @@ def _controller_law(mode, q, qd, ref, residual, data, lay, gains, work):
         q, qd, ref, residual, gains, work)
 
 
-@njit(cache=True)
 def controller_torque(mode, q, qd, ref, residual, data, lay, gains):
     """Commanded motor torques (10,) of one tick, plus feet x and targets (2, 3):
     :func:`controller_torque_into` with a fresh workspace."""
