@@ -2,7 +2,8 @@
 
 robot → dynamics → references → control → sim → env → config → everything else: a
 module may import from its own layer and the ones before it, never from a later one.
-``tsloco/defaults.py`` (the paper's numbers from conf/) is a leaf every layer may use;
+``tsloco/defaults.py`` (the paper's numbers from conf/) and ``tsloco/resolvers.py`` (the
+recipes' arithmetic in conf/) are leaves every layer may use;
 ``env/gym_env.py`` is the Gymnasium entry point and composes through ``config``.
 """
 
@@ -12,7 +13,7 @@ import ast
 import pathlib
 
 ORDER = ("robot", "dynamics", "references", "control", "sim", "env", "config")
-LEAVES = {"defaults"}
+LEAVES = {"defaults", "resolvers"}
 ENTRY_POINTS = {"tsloco/env/gym_env.py": {"config"}}
 PACKAGE = pathlib.Path(__file__).resolve().parents[1] / "tsloco"
 

@@ -34,7 +34,7 @@ from tsloco.sim import tick_sums
 from tsloco.env.init_state import INIT_JOINT_VEL, InitialStates
 from tsloco.env.rewards import TERMS, RewardConfig, reward_terms, total_reward
 from tsloco.sim.batch import ACTIONS, BatchLoop
-from tsloco.sim.warmup import ensure_compiled
+from tsloco.env.warmup import ensure_compiled
 from tsloco.env.observation import OBS_DIM, OBS_LAYOUT, base_pose, observe
 from tsloco.robot.model import SimVariant
 from tsloco.references.table import RefTable

@@ -18,7 +18,7 @@ import time
 import numpy as np
 
 # First compile of each action space's kernels on 2 cores with the other core busy (seconds,
-# ``python -m tsloco.sim.warmup --fresh``): what the progress bar counts towards.
+# ``python -m tsloco.env.warmup --fresh``): what the progress bar counts towards.
 EXPECTED_S = {"task": 75, "task_ik": 75, "joint": 45}
 
 
@@ -104,7 +104,7 @@ def ensure_compiled(loop, init) -> bool:
 
 
 def main(argv=None) -> None:
-    """``python -m tsloco.sim.warmup [ACTION ...] [--fresh]``: compile (or time the compile of)
+    """``python -m tsloco.env.warmup [ACTION ...] [--fresh]``: compile (or time the compile of)
     the kernels of these action spaces; ``--fresh`` compiles into an empty cache directory."""
     import argparse
     import tempfile
