@@ -66,10 +66,22 @@ def test_same_seed_gives_identical_first_iteration(tmp_path):
     (["env.init_joint_vel=random"], "unknown env.init_joint_vel 'random'; valid: reference, zero"),
     (["env.num_envs=abc"], "env.num_envs must be an integer, got 'abc'"),
 ])
-def test_bad_configuration_fails_before_any_run_directory(tmp_path, args, message):
-    r = _train([*TINY, *args, f"hydra.run.dir={tmp_path / 'run'}"], tmp_path, check=False)
+def test_bad_configuration_fails_before_any_run_directory(tmp_path, monkeypatch, args, message):
+    """The command's own ``main`` in this process (the shell's path is the next test's)."""
+    from tsloco.train import main
+
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(sys, "argv", ["tsloco.train", *TINY, *args, f"hydra.run.dir={tmp_path / 'run'}"])
+    with pytest.raises(SystemExit) as exc:
+        main()
+    assert exc.value.code != 0 and message in str(exc.value.code)
+    assert not (tmp_path / "run").exists() and not (tmp_path / "outputs").exists()
+
+
+def test_the_command_line_answers_a_bad_choice_without_a_traceback(tmp_path):
+    r = _train([*TINY, "action=torque", f"hydra.run.dir={tmp_path / 'run'}"], tmp_path, check=False)
     assert r.returncode != 0
-    assert message in r.stderr + r.stdout
+    assert "unknown action 'torque'; valid choices: joint, task, task_ik" in r.stderr + r.stdout
     assert "Traceback" not in r.stderr
     assert not (tmp_path / "run").exists() and not (tmp_path / "outputs").exists()
 
