@@ -19,7 +19,7 @@ import numpy as np
 
 # First compile of each action space's kernels on 2 cores with the other core busy (seconds,
 # ``python -m tsloco.env.warmup --fresh``): what the progress bar counts towards.
-EXPECTED_S = {"task": 75, "task_ik": 75, "joint": 45}
+EXPECTED_S = {"task": 75, "task_ik": 75, "joint": 30}
 
 
 def kernels(action: str) -> list:
