@@ -17,9 +17,10 @@ import time
 
 import numpy as np
 
-# First compile of each action space's kernels on 2 cores with the other core busy (seconds,
-# ``python -m tsloco.env.warmup --fresh``): what the progress bar counts towards.
-EXPECTED_S = {"task": 75, "task_ik": 75, "joint": 30}
+# First compile of each action space's kernels on 2 cores, the compiled resets included (seconds;
+# measured in a fresh clone's first ``python -m tsloco.train``: the task loop 83 s, the resets 31 s;
+# the joint loop 22-25 s, ``python -m tsloco.env.warmup --fresh task joint``): what the bar counts towards.
+EXPECTED_S = {"task": 100, "task_ik": 100, "joint": 50}
 
 
 def kernels(action: str) -> list:
