@@ -12,7 +12,10 @@ recipes are left out and listed.
 Per run, from its walking-bar table on every ``--grid`` th checkpoint (as
 ``analysis/ablations.py``): samples at the first walking checkpoint and at the start of the
 first hold (``--hold`` walking checkpoints in a row); a run that has not walked counts as
-censored at its last evaluated checkpoint.
+censored at its last evaluated checkpoint. With ``--confirmed`` a checkpoint walks only when
+its second evaluation on fresh episodes walks too (``walking_bar.py --confirm-seed``); a run
+whose first walking checkpoint has no second evaluation is "unconfirmed" and has no first
+walk.
 
 Per (space, step): seeds, how many walked, mean and median samples to first walk over the
 seeds that walked, and a 95 % bootstrap confidence interval of the mean
@@ -59,6 +62,10 @@ def parse_args(argv=None):
     p.add_argument("--hold", type=int, default=5, help="walking checkpoints in a row that make a hold")
     p.add_argument("--min-seeds", type=int, default=2, help="walked seeds a step needs to be a space's best")
     p.add_argument("--seed", type=int, default=0, help="seed of the bootstrap resampling")
+    p.add_argument("--confirmed", action="store_true",
+                   help="count a checkpoint as walking only if its walk is confirmed on fresh episodes "
+                        "(walking_bar.py --confirm-seed: walks_confirmed); a run whose first walk is not "
+                        "confirmable is marked unconfirmed")
     p.add_argument("--out", default=None)
     a = p.parse_args(argv)
     if a.grid < 1 or a.hold < 1 or a.min_seeds < 1:
@@ -99,10 +106,20 @@ def run_row(run: str, a) -> dict | None:
     except AnalysisError as exc:
         print(f"warning: {exc}", file=sys.stderr)
         table = pd.DataFrame({"iteration": [], "samples": [], "walks": []})
+    unconfirmed, hold = False, walk_measures(table, a.hold)["hold_samples"]  # the hold: the bar's own rows
+    if a.confirmed and len(table):
+        confirmed = table.get("walks_confirmed", pd.Series(np.nan, index=table.index))
+        raw = table["walks"].astype(bool)
+        first = raw.idxmax() if raw.any() else None
+        unconfirmed = first is not None and pd.isna(confirmed.loc[first])  # its second evaluation is missing
+        table = table.assign(walks=raw & (confirmed == True))  # noqa: E712  (NaN: not confirmed)
     m = walk_measures(table, a.hold)
+    if unconfirmed:  # not guessed: the seed has no first walk to count
+        m["first_samples"] = np.nan
     return {"space": info["space"], "step": point[0], "drop": point[1], "seed": info["seed"],
+            "unconfirmed": unconfirmed,
             "run": os.path.basename(os.path.normpath(run)), "trained_samples": float(metrics["samples"].iloc[-1]),
-            "first_samples": m["first_samples"], "hold_samples": m["hold_samples"],
+            "first_samples": m["first_samples"], "hold_samples": hold,
             "last_evaluated_samples": m["last_evaluated_samples"]}
 
 
@@ -152,7 +169,8 @@ def point_rows(runs: pd.DataFrame, rng) -> pd.DataFrame:
         rows.append({"space": space, "step": step, "drop": bool(drop), "seeds": len(g), "walked": len(x),
                      "mean": x.mean() if len(x) else np.nan, "median": np.median(x) if len(x) else np.nan,
                      "ci_low": lo, "ci_high": hi, "per_seed": " / ".join(
-                         "—" if np.isnan(v) else f"{v / 1e6:.2f}" for v in g.sort_values("seed")["first_samples"]),
+                         ("unconfirmed" if u else "—") if np.isnan(v) else f"{v / 1e6:.2f}"
+                         for v, u in g.sort_values("seed")[["first_samples", "unconfirmed"]].itertuples(index=False)),
                      "holds": int(g["hold_samples"].notna().sum())})
     out = pd.DataFrame(rows)
     return out.sort_values(["space", "step", "drop"], key=lambda c: c.map(space_order) if c.name == "space" else c)

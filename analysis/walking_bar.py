@@ -20,6 +20,13 @@ table shows which misses are the start transient alone. ``--fill-late`` evaluate
 the checkpoints of rows written before these columns existed (the evaluation is seeded,
 so the other columns come out as they were; the script checks that they do).
 
+A walk confirmed on fresh episodes: ``--confirm-seed N`` evaluates every walking checkpoint
+once more, the same bar with the evaluation seed ``N`` instead of 0 (other initial phases,
+speeds within the bins and base-velocity draws), into ``walks_confirmed`` and
+``confirm_seed``. A walking row whose checkpoint file is not here keeps ``walks_confirmed``
+empty: unconfirmed, not guessed. ``analysis/step_sweep.py --confirmed`` counts only
+confirmed walks.
+
     python analysis/walking_bar.py runs/task_fast_step_s0 --every 50
 """
 
@@ -56,8 +63,12 @@ def parse_args(argv=None):
                    help="leave latest.pt out (a training still running: it changes every few iterations)")
     p.add_argument("--fill-late", action="store_true",
                    help="evaluate again the table's rows that lack the late-tilt columns (their checkpoint must exist)")
+    p.add_argument("--confirm-seed", type=int, default=None, metavar="N",
+                   help="evaluate every walking checkpoint again with evaluation seed N (walks_confirmed)")
     p.add_argument("--out", default=None)
     a = p.parse_args(argv)
+    if a.confirm_seed == 0:
+        p.error("--confirm-seed must differ from the bar's own evaluation seed, 0")
     if a.every < 1 or a.episodes < 1 or a.seconds <= 0:
         p.error("need --every >= 1, --episodes >= 1 and --seconds > 0")
     return a
@@ -91,8 +102,8 @@ def pending(run: str, a, done: set) -> list[str]:
     return todo
 
 
-def bar_row(ckpt: str, a) -> dict:
-    """One checkpoint's walking bar as a flat row."""
+def bar_row(ckpt: str, a, seed: int = 0) -> dict:
+    """One checkpoint's walking bar as a flat row (evaluation seed ``seed``)."""
     from tsloco.eval.api import EvalError, run_eval
     from tsloco.eval.walking import walking_report
 
@@ -100,7 +111,7 @@ def bar_row(ckpt: str, a) -> dict:
     tmp = tempfile.mkdtemp(prefix="walking_bar_")
     try:
         df, _ = run_eval(ckpt, speeds=a.speeds, seconds=a.seconds, episodes=a.episodes, out_dir=tmp,
-                         rerun=False, overrides=["log.progress=false"])
+                         seed=seed, rerun=False, overrides=["log.progress=false"])
     except EvalError as exc:
         raise AnalysisError(f"{ckpt}: {exc}") from None
     finally:
@@ -161,6 +172,27 @@ def fill_late(run: str, a, rows: list[dict], path: str) -> list[dict]:
     return rows
 
 
+def confirm(run: str, a, rows: list[dict], path: str) -> list[dict]:
+    """Every walking row not yet confirmed with ``a.confirm_seed`` evaluated again with that
+    seed (:func:`bar_row`): ``walks_confirmed`` is that evaluation's verdict. A row whose
+    checkpoint is not in ``checkpoints/`` stays unconfirmed. Written after every row."""
+    from tqdm import tqdm
+
+    folder = os.path.join(run, "checkpoints")
+    todo = []
+    for i, r in enumerate(rows):
+        done = r.get("confirm_seed") == a.confirm_seed and not pd.isna(r.get("walks_confirmed", np.nan))
+        ckpt = os.path.join(folder, os.path.basename(str(r["checkpoint"])))
+        # latest.pt moves on while a training runs: only model_<it>.pt files are confirmed
+        if bool(r["walks"]) and not done and os.path.basename(ckpt) != "latest.pt" and os.path.isfile(ckpt):
+            todo.append((i, ckpt))
+    for i, ckpt in tqdm(todo, desc=f"confirming with seed {a.confirm_seed}", unit="ckpt"):
+        rows[i] = {**rows[i], "walks_confirmed": bar_row(ckpt, a, seed=a.confirm_seed)["walks"],
+                   "confirm_seed": a.confirm_seed}
+        _save(rows, path)
+    return rows
+
+
 def sweep(run: str, a, folder: str) -> pd.DataFrame:
     from tqdm import tqdm
 
@@ -176,6 +208,8 @@ def sweep(run: str, a, folder: str) -> pd.DataFrame:
         _save(rows, path)  # after every checkpoint: a killed sweep keeps its rows
     if not rows:
         raise AnalysisError(f"{run}: no checkpoint at a multiple of --every {a.every} from --start {a.start}")
+    if a.confirm_seed is not None:
+        rows = confirm(run, a, rows, path)
     table = _save(rows, path)
     _plot(table, name, folder)
     return table

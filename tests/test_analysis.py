@@ -353,6 +353,33 @@ def test_walking_bar_over_checkpoints(trained, tmp_path, capsys):
     assert "no checkpoint" in capsys.readouterr().err
 
 
+def test_walking_bar_confirms_a_walk_on_fresh_episodes(trained, tmp_path):
+    """``--confirm-seed N``: a walking row is evaluated again with evaluation seed N, and
+    ``walks_confirmed`` is that evaluation's verdict (checked against it directly); done once."""
+    from tsloco.eval.api import run_eval
+    from tsloco.eval.walking import walking_report
+
+    task = find_runs([str(trained)])[0]
+    name = os.path.basename(task)
+    args = [task, "--every", "1", "--speeds", "0.5", "--seconds", "1.0", "--episodes", "1",
+            "--out", str(tmp_path / "wb")]
+    walking_bar.main(args)
+    path = tmp_path / "wb" / f"{name}.csv"
+    table = pd.read_csv(path)
+    assert "walks_confirmed" not in table  # nothing asked for
+    table.assign(walks=True).to_csv(path, index=False)  # as if the first evaluation had walked
+    walking_bar.main([*args, "--confirm-seed", "5"])
+    confirmed = pd.read_csv(path)
+    df, _ = run_eval(os.path.join(task, "checkpoints", "model_2.pt"), speeds=(0.5,), seconds=1.0, seed=5,
+                     out_dir=str(tmp_path / "ev"), rerun=False)
+    assert bool(confirmed.walks_confirmed.iloc[0]) == walking_report(df)["walks"]
+    assert int(confirmed.confirm_seed.iloc[0]) == 5
+    walking_bar.main([*args, "--confirm-seed", "5"])  # again: already confirmed, nothing evaluated
+    assert pd.read_csv(path).equals(confirmed)
+    with pytest.raises(SystemExit):
+        walking_bar.main([*args, "--confirm-seed", "0"])  # the bar's own seed confirms nothing
+
+
 def test_robustness_curve_over_checkpoints(trained, tmp_path, capsys):
     """The push sweep per checkpoint: its rows are the sweep's own on that checkpoint, ``all``
     pools the directions, a re-run evaluates nothing new, other sweep options are refused."""
