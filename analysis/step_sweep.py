@@ -110,9 +110,12 @@ def run_row(run: str, a) -> dict | None:
     if a.confirmed and len(table):
         confirmed = table.get("walks_confirmed", pd.Series(np.nan, index=table.index))
         raw = table["walks"].astype(bool)
-        first = raw.idxmax() if raw.any() else None
-        unconfirmed = first is not None and pd.isna(confirmed.loc[first])  # its second evaluation is missing
-        table = table.assign(walks=raw & (confirmed == True))  # noqa: E712  (NaN: not confirmed)
+        walks = raw & (confirmed == True)  # noqa: E712  (NaN: not confirmed)
+        before = raw & confirmed.isna()  # walks whose second evaluation is missing (checkpoint gone)
+        if walks.any():
+            before = before & (table.index < walks.idxmax())
+        unconfirmed = bool(before.any())  # an earlier walk might have confirmed: not guessed
+        table = table.assign(walks=walks)
     m = walk_measures(table, a.hold)
     if unconfirmed:  # not guessed: the seed has no first walk to count
         m["first_samples"] = np.nan

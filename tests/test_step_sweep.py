@@ -77,17 +77,20 @@ def test_confirmed_counts_a_walk_only_when_its_second_evaluation_walks(tmp_path)
     step = ["+experiment=step", "action=task", "ppo.learning_rate=3.68e-4"]
     runs = {"a": _run(r, "a", [*step, "seed=0"], 60), "b": _run(r, "b", [*step, "seed=1"], 60),
             "c": _run(r, "c", [*step, "seed=2"], 60)}
-    for name, confirmed in (("a", {60: False, 80: True}), ("b", {}), ("c", {60: True})):
+    runs["d"] = _run(r, "d", [*step, "seed=3"], 60)
+    for name, confirmed in (("a", {60: False, 80: True}), ("b", {}), ("c", {60: True}), ("d", {60: False})):
         path = os.path.join(runs[name], "walking_bar.csv")
         t = pd.read_csv(path)
         t["walks_confirmed"] = [confirmed.get(i, np.nan) if w else np.nan for i, w in zip(t.iteration, t.walks)]
         t.to_csv(path, index=False)
     plain = pd.DataFrame(step_sweep.main([r, "--out", str(tmp_path / "o1")])["runs"]).set_index("run")
-    assert list(plain["first_samples"]) == [300000, 300000, 300000]
+    assert list(plain["first_samples"]) == [300000] * 4
     res = step_sweep.main([r, "--confirmed", "--out", str(tmp_path / "o2")])
     runs = pd.DataFrame(res["runs"]).set_index("run")
     assert runs.loc["a", "first_samples"] == 400000 and not runs.loc["a", "unconfirmed"]
     assert pd.isna(runs.loc["b", "first_samples"]) and runs.loc["b", "unconfirmed"]
     assert runs.loc["c", "first_samples"] == 300000
-    assert list(runs["hold_samples"]) == [300000, 300000, 300000]  # the hold is the bar's own: 5 in a row
-    assert res["points"][0]["per_seed"] == "0.40 / unconfirmed / 0.30"
+    # d: its first walk fails the second evaluation and its later ones have none: unconfirmed
+    assert pd.isna(runs.loc["d", "first_samples"]) and runs.loc["d", "unconfirmed"]
+    assert list(runs["hold_samples"]) == [300000] * 4  # the hold is the bar's own: 5 in a row
+    assert res["points"][0]["per_seed"] == "0.40 / unconfirmed / 0.30 / unconfirmed"
