@@ -36,6 +36,7 @@ its best step and at the shared 1e-3, with 95 % bootstrap bands over seeds).
 from __future__ import annotations
 
 import argparse
+import functools
 import os
 import sys
 
@@ -74,19 +75,24 @@ def parse_args(argv=None):
 
 
 # --- which sweep point a run is ------------------------------------------------------------
+@functools.lru_cache(maxsize=None)
+def _recipe(space: str, lr: float):
+    """The sweep's configuration at ``lr`` in ``space`` (composed once per point, not per run)."""
+    from tsloco.config import compose
+
+    return compose("train", ["+experiment=step", f"action={space}", f"ppo.learning_rate={lr!r}"])
+
+
 def sweep_point(cfg) -> tuple[float, bool] | None:
     """(Adam step, has the drop) if the run configuration ``cfg`` is the sweep's recipe at its
     own step (with the drop to 0.3x from 3.01 M samples, or without any drop); else None."""
     from omegaconf import OmegaConf
 
-    from tsloco.config import compose
-
     space = cfg.action.name
     if space not in SPACES:
         return None
+    d = differs(cfg, _recipe(space, float(cfg.ppo.learning_rate)))
     lr = float(cfg.ppo.learning_rate)
-    recipe = compose("train", ["+experiment=step", f"action={space}", f"ppo.learning_rate={lr!r}"])
-    d = differs(cfg, recipe)
     if not d:
         return lr, True
     steps = OmegaConf.to_container(cfg.ppo, resolve=True).get("learning_rate_steps") or []
