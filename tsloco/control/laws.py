@@ -74,7 +74,7 @@ class ControlGains(NamedTuple):
                    f(g.xd_ref_swing), f([1.0 if g.orient_target == "reference" else 0.0]))
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def task_space_torque_into(tau, J, Lam, grav, x, xd, x_tgt, F_ref, phi, kp_sw, kd_sw, kp_st, kd_st,
                            xd_ref, w, a, f):
     """τ_ID into ``tau`` (10,) for both legs from per-leg J (2, 3, 3) on the task joints
@@ -104,7 +104,7 @@ def task_space_torque(J, Lam, grav, x, xd, x_tgt, F_ref, phi, kp_sw, kd_sw, kp_s
     return tau
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def orientation_torque_into(tau, q, qd, theta_tgt, kp_j, kd_j):
     """Joint PD on hip yaw and foot pitch into ``tau`` (10,; 0 elsewhere):
     θ_tgt (4,) = [L yaw, L foot, R yaw, R foot]."""
@@ -123,7 +123,7 @@ def orientation_torque(q, qd, theta_tgt, kp_j, kd_j):
     return tau
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def joint_pd_torque_into(tau, q, qd, q_tgt, kp, kd):
     """Joint-space baseline τ = K_P (q_tgt − q) − K_D q̇ for the 10 motors, into ``tau``."""
     for i in range(tau.shape[0]):
@@ -138,7 +138,7 @@ def joint_pd_torque(q, qd, q_tgt, kp, kd):
     return tau
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def dls_step_into(dq, J, dx, lam, A):
     """dq (3,) = Jᵀ (J Jᵀ + λ² I)⁻¹ dx for one leg's J (3, 3): the differential-IK step that
     moves the foot by dx (damped least squares; ``A`` (3, 3) scratch). Plain loops and a
@@ -190,7 +190,7 @@ def controller_work(lay):
                           np.empty(4), np.empty(10), np.empty(3), np.empty(3), np.empty(10), np.empty((3, 3)), leg)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def task_ik_torque_into(q, qd, ref, residual, data, lay, gains, work):
     """``TASK_IK`` of :func:`controller_torque_into`: the joint PD with q_tgt = q_ref + J⁺
     residual[0:6] (per leg, on hip roll, hip pitch, knee) and q_ref + residual[6:10] on hip
@@ -211,7 +211,7 @@ def task_ik_torque_into(q, qd, ref, residual, data, lay, gains, work):
     joint_pd_torque_into(work.tau, q, qd, work.q_tgt, gains.kp_joint, gains.kd_joint)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def task_torque_into(q, qd, ref, residual, data, lay, gains, work):
     """``TASK`` of :func:`controller_torque_into`: x_target = x_ref + residual[0:6],
     θ_target = θ_ref + residual[6:10] (θ_ref: θ_neutral, or the reference's hip-yaw and foot
@@ -241,7 +241,7 @@ def task_torque_into(q, qd, ref, residual, data, lay, gains, work):
         tau[i] += work.tau_orient[i]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def joint_torque_into(q, qd, ref, residual, gains, work):
     """``JOINT`` of :func:`controller_torque_into`: τ = K_P (q_ref + residual − q) − K_D q̇."""
     q_ref = ref[Q_MOTOR]

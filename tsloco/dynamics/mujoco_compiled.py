@@ -267,7 +267,7 @@ def leg_work(lay):
                    np.empty((3, nt)), np.empty(3), np.empty(3), dep_work(nd, nt), op_space_work())
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def leg_task_dynamics_into(data, lay, work):
     """Per-leg J_leg, Λ, gravity term (task joints), x and ẋ in the task-space frame,
     written into ``work`` (:class:`LegWork`: ``work.J``, ``.Lam``, ``.grav``, ``.x``,

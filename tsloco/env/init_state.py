@@ -31,7 +31,7 @@ from typing import NamedTuple
 import mujoco
 import numba
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from tsloco.dynamics.libmujoco import as_ptr, mj_forward, mj_resetDataKeyframe
 from tsloco.dynamics.mujoco_closure import (MAX_ITER, check_closed, close_loops_into, closure_work,
@@ -115,15 +115,16 @@ def initial_state_into(m_ptr, d_ptr, f, dims, speed, phase, noise, a, lay, w, ro
     return worst
 
 
-@njit(parallel=True, cache=True)
-def reset_envs_into(models, data, fields, dims, envs, speeds, phases, noise, a, lay, worst):
-    """:func:`initial_state_into` then ``mj_forward`` for the simulations ``envs`` (their
-    own mjModel ``models[e]``, mjData ``data[e]``, field addresses ``fields[e]``), in parallel; ``speeds``, ``phases``
-    (len(envs),), ``noise`` (len(envs), 6); the residuals left go into ``worst``."""
-    for j in prange(envs.shape[0]):
+@njit(cache=True, nogil=True, error_model="numpy")
+def reset_envs_into(lo, hi, models, data, fields, dims, envs, speeds, phases, noise, a, lay, worst):
+    """:func:`initial_state_into` then ``mj_forward`` for the simulations ``envs[lo:hi]`` (their
+    own mjModel ``models[e]``, mjData ``data[e]``, field addresses ``fields[e]``), without the
+    GIL; ``speeds``, ``phases`` (len(envs),), ``noise`` (len(envs), 6); the residuals left go
+    into ``worst``."""
+    w = closure_work(lay, dims[NV])
+    row = np.empty(a.table.shape[2])
+    for j in range(lo, hi):
         e = envs[j]
-        w = closure_work(lay, dims[NV])
-        row = np.empty(a.table.shape[2])
         worst[j] = initial_state_into(models[e], data[e], fields[e], dims, speeds[j], phases[j], noise[j], a, lay,
                                       w, row)
         mj_forward(models[e], data[e])
@@ -171,8 +172,7 @@ class InitialStates:
         state (delay lines, phase) is the caller's (:meth:`BatchLoop.restart`)."""
         envs = np.asarray(envs, np.int64)
         worst = np.empty(len(envs))
-        loop.use_threads()
-        reset_envs_into(loop.sims.models, loop.sims.data, loop.sims.fields, loop.sims.dims, envs,
+        loop.in_threads(reset_envs_into, len(envs), loop.sims.models, loop.sims.data, loop.sims.fields, loop.sims.dims, envs,
                         np.asarray(speeds, float), np.asarray(phases, float), np.asarray(noise, float).reshape(-1, 6),
                         self.arrays, self.layout, worst)
         check_closed(worst.max(initial=0.0), TOL)

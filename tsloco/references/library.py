@@ -82,7 +82,7 @@ def interpolate(table, speeds, v, phase):
     return out
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def interpolate_into(table, speeds, v, phase, out):
     """Channels at speed ``v`` and ``phase`` (scalars) into ``out`` (n_channels,).
 

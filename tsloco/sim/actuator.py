@@ -40,7 +40,7 @@ class ActuatorArrays(NamedTuple):
                    bool(config.speed_limit))
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def actuate_into(out, tau_cmd, omega, tau_max, omega_max, buffer, head, speed_limit):
     """The authors' actuator model for one tick: the applied τ into ``out``; returns the
     new head.

@@ -4,8 +4,9 @@ Paper, "Task-space controller (2 kHz)": the policy's targets are held while the
 controller recomputes torques every tick. Python-level work per tick is what
 limits throughput here (shared facts note), so the whole loop — ``mj_step1``,
 controller, actuator model, ``mj_step2`` — runs inside one numba function that
-calls libmujoco through ctypes; simulations run in parallel threads (``prange``)
-with one ``mjData`` each. The controller reads only what the robot would know
+calls libmujoco through ctypes; simulations run in parallel threads (a thread pool
+splitting them into contiguous shares, the compiled loop releasing the GIL) with one
+``mjData`` each. The controller reads only what the robot would know
 (base pose/velocity, encoders) plus the MuJoCo model quantities of the fast path
 (kinematics, mass matrix: :mod:`tsloco.dynamics.mujoco_compiled`); never contacts.
 
@@ -25,12 +26,14 @@ Per tick and simulation:
 
 from __future__ import annotations
 
+import os
+from concurrent.futures import ThreadPoolExecutor
 from typing import NamedTuple
 
 import mujoco
 import numba
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from tsloco.control.gains import Gains
 from tsloco.control.laws import JOINT, TASK, TASK_IK, ControlGains, controller_law, controller_work
@@ -138,9 +141,11 @@ class TickLogs(NamedTuple):
 def _run_sim(e, n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, motors, layout, sums, opts,
              logs, mode, phase, alive, heads):
     """Simulation ``e``'s ``n_ticks`` ticks (the loop of the module docstring). One call per
-    simulation and policy step: the per-tick functions are inlined into it (``inline=
-    "always"``), which spares the per-call cost of passing the layout's and workspaces'
-    arrays (reference counts) every tick."""
+    simulation and policy step. The per-tick functions (reference, reward features, controller
+    law, actuator) are compiled calls: inlining them into it (numba's ``inline="always"``)
+    bought nothing measurable once the loop is compiled with numpy's error model, and cost
+    a third of the compile (docs/performance.md, levers); the small helpers of the leg
+    kernel stay inlined."""
     log_on, log_tau, log_x, log_x_target, log_qpos, log_qvel, log_grf, log_ref = logs
     dims = sims.dims
     nq, nv, nu, nbody, njnt, nsite = dims[NQ], dims[NV], dims[NU], dims[NBODY], dims[NJNT], dims[NSITE]
@@ -220,36 +225,40 @@ def _run_sim(e, n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, 
 
 
 @njit(cache=True, inline="always")
-def _run_all(n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, motors, layout, sums, opts,
-             logs, mode):
-    # arrays written by the simulations are unpacked here, outside the prange: numba 0.68
-    # silently drops element writes made through a NamedTuple's array attribute inside a
-    # prange (tests/test_env.py replays the delay line and phase against the Python path);
-    # _run_sim, a plain compiled function, is not affected
+def _run_range(lo, hi, n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, motors, layout, sums, opts,
+               logs, mode):
     phase, alive, heads = cmd.phase, cmd.alive, delay.heads
-    for e in prange(sims.data.shape[0]):
-        if alive[e]:  # np.int64: the prange index's own type would compile _run_sim a second time
-            _run_sim(np.int64(e), n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, motors, layout, sums,
-                     opts, logs, mode, phase, alive, heads)
+    for e in range(lo, hi):
+        if alive[e]:
+            _run_sim(e, n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, motors, layout, sums, opts,
+                     logs, mode, phase, alive, heads)
 
 
 # One entry point per action space, its mode a constant: each compiles only its own
-# controller law (laws.controller_law), and only when a run first uses that space.
-@njit(parallel=True, cache=True)
-def _run_task(n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, motors, layout, sums, opts, logs):
-    _run_all(n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, motors, layout, sums, opts, logs, TASK)
+# controller law (laws.controller_law), and only when a run first uses that space. Each
+# steps the simulations lo … hi − 1 without the GIL, so that BatchLoop.run can give every
+# thread its share (no parfor: its lowering cost a fifth of the compile). numpy's error
+# model (no ZeroDivisionError checks), inherited by everything it calls, is what the parfor
+# body had: without it the task loop is ≈ 12 % slower.
+@njit(cache=True, nogil=True, error_model="numpy")
+def _run_task(lo, hi, n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, motors, layout, sums, opts,
+              logs):
+    _run_range(lo, hi, n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, motors, layout, sums, opts,
+               logs, TASK)
 
 
-@njit(parallel=True, cache=True)
-def _run_joint(n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, motors, layout, sums, opts, logs):
-    _run_all(n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, motors, layout, sums, opts, logs, JOINT)
+@njit(cache=True, nogil=True, error_model="numpy")
+def _run_joint(lo, hi, n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, motors, layout, sums, opts,
+               logs):
+    _run_range(lo, hi, n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, motors, layout, sums, opts,
+               logs, JOINT)
 
 
-@njit(parallel=True, cache=True)
-def _run_task_ik(n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, motors, layout, sums, opts,
-                 logs):
-    _run_all(n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, motors, layout, sums, opts, logs,
-             TASK_IK)
+@njit(cache=True, nogil=True, error_model="numpy")
+def _run_task_ik(lo, hi, n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, motors, layout, sums,
+                 opts, logs):
+    _run_range(lo, hi, n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, motors, layout, sums, opts,
+               logs, TASK_IK)
 
 
 RUN = {"task": _run_task, "joint": _run_joint, "task_ik": _run_task_ik}
@@ -259,7 +268,7 @@ class BatchLoop:
     """N Cassie simulations stepped by the compiled 2 kHz loop.
 
     ``action``: ``task`` (the paper's task-space controller), ``joint`` (PD
-    baseline) or ``task_ik`` (task residuals into the joint PD through differential IK). ``threads``: numba threads (default: all cores). ``run(residual,
+    baseline) or ``task_ik`` (task residuals into the joint PD through differential IK). ``threads``: threads stepping the simulations (default: all cores). ``run(residual,
     n_ticks)`` advances every simulation ``n_ticks`` with the residual (N, 10) held.
     """
 
@@ -284,7 +293,8 @@ class BatchLoop:
         self.act_cfg = actuator or ActuatorConfig()
         self.reference = reference or RefTable.standing(self.m)
         self.dt = float(self.m.opt.timestep)
-        self.threads = threads or numba.config.NUMBA_NUM_THREADS
+        self.threads = int(threads or os.cpu_count() or 1)
+        self._pool, self._pool_pid = None, None  # in_threads' worker threads, made on first use
         self.sims = SimPointers.of(self.m, self.datas)
         self.cmd = Commands(np.zeros((n_envs, 10)), np.zeros(n_envs), np.zeros(n_envs),
                             np.full(n_envs, self.reference.period(0.0)), np.ones(n_envs, np.bool_))
@@ -363,9 +373,20 @@ class BatchLoop:
         self.period[envs] = self.reference.period(speeds)
         self.alive[envs] = True
 
-    def use_threads(self) -> None:
-        """numba's thread count for this loop's parallel calls (``threads``, at most numba's)."""
-        numba.set_num_threads(min(self.threads, numba.config.NUMBA_NUM_THREADS))
+    def in_threads(self, kernel, n: int, *args) -> None:
+        """``kernel(lo, hi, *args)`` (a compiled function that releases the GIL) over 0 … n − 1
+        in ``threads`` contiguous shares, the last on the calling thread."""
+        k = max(1, min(self.threads, n))
+        if k == 1:
+            kernel(0, n, *args)
+            return
+        if self._pool is None or self._pool_pid != os.getpid():  # a forked worker makes its own
+            self._pool, self._pool_pid = ThreadPoolExecutor(self.threads - 1, "tsloco-sim"), os.getpid()
+        cut = [n * i // k for i in range(k + 1)]
+        futures = [self._pool.submit(kernel, cut[i], cut[i + 1], *args) for i in range(k - 1)]
+        kernel(cut[k - 1], n, *args)
+        for f in futures:
+            f.result()
 
     def _logs(self, T: int, on: bool = True) -> TickLogs:
         m, n = self.m, self.n
@@ -388,8 +409,7 @@ class BatchLoop:
         if residual is not None:
             self.residual[:] = residual
         logs = self._logs(n_ticks) if log else self._no_logs
-        self.use_threads()
-        RUN[self.action](n_ticks, self.sims, self.cmd, self.reference.table, self.reference.speeds, self.dt,
+        self.in_threads(RUN[self.action], self.n, n_ticks, self.sims, self.cmd, self.reference.table, self.reference.speeds, self.dt,
                           self._control_gains, self.actuators, self.delay, self.motors, self.layout,
                           self.features, TickSumOptions(float(swing_height), bool(swing_vel_weight)), logs)
         if log:

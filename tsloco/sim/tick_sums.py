@@ -51,14 +51,14 @@ class TickSumOptions(NamedTuple):
     swing_vel_weight: bool  # weight the swing term by the foot speed
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def quat_w_abs(R, off):
     """|w| of the rotation matrix stored row-major at R[off:off+9]."""
     tr = R[off] + R[off + 4] + R[off + 8]
     return 0.5 * np.sqrt(max(1.0 + tr, 0.0))
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def accumulate_features(acc, qpos, qvel, qacc, site_xpos, site_xmat, site_vel, foot_site, ref, opts):
     """Add this tick's unscaled features to ``acc`` (N_FEATURES,), all but the GRF
     (:func:`add_grf`, after the step).
@@ -89,7 +89,7 @@ def accumulate_features(acc, qpos, qvel, qacc, site_xpos, site_xmat, site_vel, f
         acc[FREF + c] += ref[F_REF][c]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def add_grf(acc, sensordata, grf_adr, out):
     """Add this tick's measured GRF (world, on the foot; the contact sensors at
     ``grf_adr`` (2,)) to ``acc``, and write it to ``out`` (6,)."""
