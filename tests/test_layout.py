@@ -13,7 +13,7 @@ import ast
 import pathlib
 
 ORDER = ("robot", "dynamics", "references", "control", "sim", "env", "config")
-LEAVES = {"defaults", "resolvers"}
+LEAVES = {"defaults", "jit", "resolvers"}
 ENTRY_POINTS = {"tsloco/env/gym_env.py": {"config"}}
 PACKAGE = pathlib.Path(__file__).resolve().parents[1] / "tsloco"
 

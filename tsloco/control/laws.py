@@ -33,10 +33,11 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-from numba import literally, njit, types
+from numba import literally, types
 from numba.extending import overload
 
 from tsloco.dynamics.mujoco_compiled import LegWork, leg_task_dynamics_into, leg_work
+from tsloco.jit import njit
 from tsloco.references.table import F_REF, PHI, Q_MOTOR, X_REF, XD_REF
 from tsloco.robot.state import FOOT, HIP_YAW, TASK_MOTORS
 
@@ -74,7 +75,7 @@ class ControlGains(NamedTuple):
                    f(g.xd_ref_swing), f([1.0 if g.orient_target == "reference" else 0.0]))
 
 
-@njit(cache=True)
+@njit
 def task_space_torque_into(tau, J, Lam, grav, x, xd, x_tgt, F_ref, phi, kp_sw, kd_sw, kp_st, kd_st,
                            xd_ref, w, a, f):
     """τ_ID into ``tau`` (10,) for both legs from per-leg J (2, 3, 3) on the task joints
@@ -95,7 +96,7 @@ def task_space_torque_into(tau, J, Lam, grav, x, xd, x_tgt, F_ref, phi, kp_sw, k
             tau[5 * k + TASK_MOTORS[n]] = J[k, 0, n] * f[0] + J[k, 1, n] * f[1] + J[k, 2, n] * f[2]
 
 
-@njit(cache=True)
+@njit
 def task_space_torque(J, Lam, grav, x, xd, x_tgt, F_ref, phi, kp_sw, kd_sw, kp_st, kd_st, xd_ref, w):
     """τ_ID (10,): :func:`task_space_torque_into` into a new array."""
     tau = np.empty(10)
@@ -104,7 +105,7 @@ def task_space_torque(J, Lam, grav, x, xd, x_tgt, F_ref, phi, kp_sw, kd_sw, kp_s
     return tau
 
 
-@njit(cache=True)
+@njit
 def orientation_torque_into(tau, q, qd, theta_tgt, kp_j, kd_j):
     """Joint PD on hip yaw and foot pitch into ``tau`` (10,; 0 elsewhere):
     θ_tgt (4,) = [L yaw, L foot, R yaw, R foot]."""
@@ -115,7 +116,7 @@ def orientation_torque_into(tau, q, qd, theta_tgt, kp_j, kd_j):
             tau[j] = kp_j[n] * (theta_tgt[2 * k + n] - q[j]) - kd_j[n] * qd[j]
 
 
-@njit(cache=True)
+@njit
 def orientation_torque(q, qd, theta_tgt, kp_j, kd_j):
     """Joint PD on hip yaw and foot pitch (10,): θ_tgt (4,) = [L yaw, L foot, R yaw, R foot]."""
     tau = np.empty(10)
@@ -123,14 +124,14 @@ def orientation_torque(q, qd, theta_tgt, kp_j, kd_j):
     return tau
 
 
-@njit(cache=True)
+@njit
 def joint_pd_torque_into(tau, q, qd, q_tgt, kp, kd):
     """Joint-space baseline τ = K_P (q_tgt − q) − K_D q̇ for the 10 motors, into ``tau``."""
     for i in range(tau.shape[0]):
         tau[i] = kp[i] * (q_tgt[i] - q[i]) - kd[i] * qd[i]
 
 
-@njit(cache=True)
+@njit
 def joint_pd_torque(q, qd, q_tgt, kp, kd):
     """Joint-space baseline τ = K_P (q_tgt − q) − K_D q̇ for the 10 motors."""
     tau = np.empty(q.shape[0])
@@ -138,7 +139,7 @@ def joint_pd_torque(q, qd, q_tgt, kp, kd):
     return tau
 
 
-@njit(cache=True)
+@njit
 def dls_step_into(dq, J, dx, lam, A):
     """dq (3,) = Jᵀ (J Jᵀ + λ² I)⁻¹ dx for one leg's J (3, 3): the differential-IK step that
     moves the foot by dx (damped least squares; ``A`` (3, 3) scratch). Plain loops and a
@@ -181,7 +182,7 @@ class ControllerWork(NamedTuple):
     leg: LegWork
 
 
-@njit(cache=True)
+@njit
 def controller_work(lay):
     """A :class:`ControllerWork` for the layout ``lay``."""
     leg = leg_work(lay)
@@ -190,7 +191,7 @@ def controller_work(lay):
                           np.empty(4), np.empty(10), np.empty(3), np.empty(3), np.empty(10), np.empty((3, 3)), leg)
 
 
-@njit(cache=True)
+@njit
 def task_ik_torque_into(q, qd, ref, residual, data, lay, gains, work):
     """``TASK_IK`` of :func:`controller_torque_into`: the joint PD with q_tgt = q_ref + J⁺
     residual[0:6] (per leg, on hip roll, hip pitch, knee) and q_ref + residual[6:10] on hip
@@ -211,7 +212,7 @@ def task_ik_torque_into(q, qd, ref, residual, data, lay, gains, work):
     joint_pd_torque_into(work.tau, q, qd, work.q_tgt, gains.kp_joint, gains.kd_joint)
 
 
-@njit(cache=True)
+@njit
 def task_torque_into(q, qd, ref, residual, data, lay, gains, work):
     """``TASK`` of :func:`controller_torque_into`: x_target = x_ref + residual[0:6],
     θ_target = θ_ref + residual[6:10] (θ_ref: θ_neutral, or the reference's hip-yaw and foot
@@ -241,7 +242,7 @@ def task_torque_into(q, qd, ref, residual, data, lay, gains, work):
         tau[i] += work.tau_orient[i]
 
 
-@njit(cache=True)
+@njit
 def joint_torque_into(q, qd, ref, residual, gains, work):
     """``JOINT`` of :func:`controller_torque_into`: τ = K_P (q_ref + residual − q) − K_D q̇."""
     q_ref = ref[Q_MOTOR]

@@ -11,11 +11,11 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
+
+from tsloco.jit import njit
 
 
-
-@njit(cache=True, inline="always")
+@njit(inline="always")
 def spd_solve_sized(A, B, L, X, n, m):
     """:func:`spd_solve_into` for an n × n A and m right-hand sides given as arguments:
     inlined, so that a caller passing sizes known when compiling gets its loops unrolled."""
@@ -46,7 +46,7 @@ def spd_solve_sized(A, B, L, X, n, m):
             X[i, c] = s * L[i, i]
 
 
-@njit(cache=True)
+@njit
 def spd_solve_into(A, B, L, X):
     """X = A⁻¹ B for a small symmetric positive definite A (Cholesky; only A's lower
     triangle is read), into the given L (n × n, the factor; its diagonal holds the
@@ -54,7 +54,7 @@ def spd_solve_into(A, B, L, X):
     spd_solve_sized(A, B, L, X, A.shape[0], B.shape[1])
 
 
-@njit(cache=True)
+@njit
 def spd_solve(A, B):
     """X = A⁻¹ B for a small symmetric positive definite A (Cholesky)."""
     X = np.empty((A.shape[0], B.shape[1]))
@@ -62,7 +62,7 @@ def spd_solve(A, B):
     return X
 
 
-@njit(cache=True)
+@njit
 def matmul(A, B, transpose_a=False):
     """A B (or Aᵀ B) with plain loops: faster than a BLAS call for these tiny sizes."""
     n = A.shape[1] if transpose_a else A.shape[0]
@@ -77,7 +77,7 @@ def matmul(A, B, transpose_a=False):
     return C
 
 
-@njit(cache=True)
+@njit
 def dependent_map(A, B):
     """−(AᵀA)⁻¹ Aᵀ B: dependent velocities per unit independent velocity (least squares)."""
     return -spd_solve(matmul(A, A, True), matmul(A, B, True))
@@ -93,13 +93,13 @@ class DepWork(NamedTuple):
     X: np.ndarray
 
 
-@njit(cache=True)
+@njit
 def dep_work(nd, nt):
     """A :class:`DepWork` for nd dependent and nt independent dofs."""
     return DepWork(np.empty((nd, nd)), np.empty((nd, nt)), np.empty((nd, nd)), np.empty((nd, nt)))
 
 
-@njit(cache=True, inline="always")
+@njit(inline="always")
 def dependent_map_sized(Jc, nr, nd, nt, out, work):
     """:func:`dependent_map_into` for nr loop rows, nd dependent and nt independent dofs
     given as arguments: inlined, so that sizes known when compiling unroll its loops
@@ -120,14 +120,14 @@ def dependent_map_sized(Jc, nr, nd, nt, out, work):
             out[i, j] = -X[i, j]
 
 
-@njit(cache=True)
+@njit
 def dependent_map_into(Jc, nt, out, work):
     """``out`` (nd × nt) = −(AᵀA)⁻¹ Aᵀ B with B = Jc[:, :nt], A = Jc[:, nt:] (no copies of
     A, B; ``work``: a :class:`DepWork`)."""
     dependent_map_sized(Jc, Jc.shape[0], Jc.shape[1] - nt, nt, out, work)
 
 
-@njit(cache=True, inline="always")
+@njit(inline="always")
 def inv3_into(A, R):
     """R = A⁻¹ for a 3 × 3 matrix, by cofactors (R must not be A)."""
     c00 = A[1, 1] * A[2, 2] - A[1, 2] * A[2, 1]
@@ -146,7 +146,7 @@ def inv3_into(A, R):
     R[2, 2] = (A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0]) * inv
 
 
-@njit(cache=True)
+@njit
 def inv3(A):
     """Inverse of a 3 × 3 matrix by cofactors."""
     R = np.empty((3, 3))
@@ -163,13 +163,13 @@ class OpSpaceWork(NamedTuple):
     a: np.ndarray
 
 
-@njit(cache=True)
+@njit
 def op_space_work():
     """An :class:`OpSpaceWork`."""
     return OpSpaceWork(np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3)), np.empty(3))
 
 
-@njit(cache=True, inline="always")
+@njit(inline="always")
 def leg_operational_space3_into(J, M, G, Lam, g, work):
     """Λ = (J M⁻¹ Jᵀ)⁻¹ and the gravity term g = Λ J M⁻¹ G of one leg with three task
     joints (fixed-pelvis model), into ``Lam`` (3, 3) and ``g`` (3,); ``work``: an
@@ -196,7 +196,7 @@ def leg_operational_space3_into(J, M, G, Lam, g, work):
             g[i] += Lam[i, k] * a[k]
 
 
-@njit(cache=True)
+@njit
 def leg_operational_space(J, M, G):
     """Λ = (J M⁻¹ Jᵀ)⁻¹ and the gravity term Λ J M⁻¹ G of one leg (fixed-pelvis model)."""
     if J.shape[0] == 3 and J.shape[1] == 3:

@@ -18,12 +18,12 @@ from typing import NamedTuple
 
 import mujoco
 import numpy as np
-from numba import njit
 
 from tsloco.dynamics.closure import LoopClosureError
 from tsloco.dynamics.libmujoco import mj_integratePos, mj_kinematics
 from tsloco.dynamics.linalg import DepWork, dep_work, dependent_map_into
 from tsloco.dynamics.mujoco_compiled import LOOP_ROWS, LegLayout, leg_dof_frames_into, loop_rows_into
+from tsloco.jit import njit
 
 MAX_ITER = 30  # as tsloco.dynamics.closure.close_loops
 
@@ -51,7 +51,7 @@ class ClosureWork(NamedTuple):
     dep: DepWork
 
 
-@njit(cache=True)
+@njit
 def closure_work(lay, nv):
     """A :class:`ClosureWork` for the layout ``lay`` (:class:`LegLayout`) and nv dofs."""
     n, nd = lay.leg_dofs.shape[1], lay.dep_l.shape[0]
@@ -60,7 +60,7 @@ def closure_work(lay, nv):
                        np.empty((nd, 1)), np.zeros(nv), dep_work(nd, 1))
 
 
-@njit(cache=True)
+@njit
 def _leg_loops(xpos, xmat, xanchor, xaxis, lay, k, w):
     """``w.c`` = p1 − p2 of leg k's two loops and ``w.Jc`` over the leg's dofs
     (kinematics current)."""
@@ -71,7 +71,7 @@ def _leg_loops(xpos, xmat, xanchor, xaxis, lay, k, w):
             w.c[3 * s + r] = w.p1[r] - w.p2[r]
 
 
-@njit(cache=True)
+@njit
 def _solve_dependent(lay, w):
     """``w.sol`` = −(AᵀA)⁻¹ Aᵀ ``w.rhs[:, 0]`` with A = Jc's dependent columns (least squares)."""
     for r in range(LOOP_ROWS):
@@ -80,7 +80,7 @@ def _solve_dependent(lay, w):
     dependent_map_into(w.rhs, 1, w.sol, w.dep)
 
 
-@njit(cache=True)
+@njit
 def close_loops_into(m_ptr, d_ptr, qpos, xpos, xmat, xanchor, xaxis, lay, tol, max_iter, w):
     """Close the loops of the state in ``mjData`` ``d_ptr`` in place, moving only the
     loop-dependent dofs; its kinematics are then current. ``qpos`` … ``xaxis``: that
@@ -105,7 +105,7 @@ def close_loops_into(m_ptr, d_ptr, qpos, xpos, xmat, xanchor, xaxis, lay, tol, m
     return worst
 
 
-@njit(cache=True)
+@njit
 def dependent_velocity_into(qvel, xpos, xmat, xanchor, xaxis, lay, w):
     """The loop-dependent entries of ``qvel`` from Jc v = 0, the rest as given
     (kinematics current)."""

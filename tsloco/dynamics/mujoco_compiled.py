@@ -16,12 +16,12 @@ from typing import NamedTuple
 
 import mujoco
 import numpy as np
-from numba import njit
 
 from tsloco.dynamics.linalg import (DepWork, OpSpaceWork, dep_work, dependent_map_sized,
                                     leg_operational_space3_into, op_space_work)
 from tsloco.dynamics.core import Partition
 from tsloco.dynamics.mujoco_backend import GRAVITY, loop_equalities
+from tsloco.jit import njit
 from tsloco.robot.model import SIDES
 from tsloco.robot.state import TASK_MOTORS, RobotIndex, check_frame, yaw_wxyz
 
@@ -145,7 +145,7 @@ def _mass_addresses(m: mujoco.MjModel, leg_dofs: np.ndarray, active: np.ndarray)
     return full[dofs[:, :, None], dofs[:, None, :]].astype(np.int64) - 1
 
 
-@njit(cache=True, inline="always")
+@njit(inline="always")
 def heading_into(q, R):
     """R (3, 3) = the heading rotation (yaw only) of the quaternion q (wxyz)."""
     yaw = yaw_wxyz(q[0], q[1], q[2], q[3])
@@ -154,7 +154,7 @@ def heading_into(q, R):
     R[0, 0], R[0, 1], R[1, 0], R[1, 1], R[2, 2] = c, -s, s, c, 1.0
 
 
-@njit(cache=True)
+@njit
 def heading_from_quat(q):
     """Compiled :func:`tsloco.robot.heading_rotation` for one quaternion."""
     R = np.empty((3, 3))
@@ -162,7 +162,7 @@ def heading_from_quat(q):
     return R
 
 
-@njit(cache=True, inline="always")
+@njit(inline="always")
 def _dof_frame(j, kind, jnt, body, sub, xmat, xanchor, xaxis, axis, anchor):
     """World axis and anchor of dof j (written into ``axis``/``anchor``)."""
     for r in range(3):
@@ -173,7 +173,7 @@ def _dof_frame(j, kind, jnt, body, sub, xmat, xanchor, xaxis, axis, anchor):
         anchor[r] = xanchor[jnt[j], r]
 
 
-@njit(cache=True, inline="always")
+@njit(inline="always")
 def _point_jac_add(J, row, p, b, dofs, cols, axes, anchors, moves, sign):
     """J[row:row+3, i] += sign · ∂p/∂q for the leg dofs cols[i], p a world point on body b
     (column = axis × (p − anchor) if the dof moves body b)."""
@@ -187,20 +187,20 @@ def _point_jac_add(J, row, p, b, dofs, cols, axes, anchors, moves, sign):
             J[row + 2, i] += sign * (a[0] * r1 - a[1] * r0)
 
 
-@njit(cache=True, inline="always")
+@njit(inline="always")
 def _point_jac_into(J, row, p, b, dofs, cols, axes, anchors, moves, sign):
     J[row:row + 3] = 0.0
     _point_jac_add(J, row, p, b, dofs, cols, axes, anchors, moves, sign)
 
 
-@njit(cache=True, inline="always")
+@njit(inline="always")
 def _world_point(xpos, xmat, b, local, p):
     for r in range(3):
         p[r] = xpos[b, r] + xmat[b, 3 * r] * local[0] + xmat[b, 3 * r + 1] * local[1] + xmat[b, 3 * r + 2] * local[2]
     return p
 
 
-@njit(cache=True, inline="always")
+@njit(inline="always")
 def leg_dof_frames_into(lay, k, xmat, xanchor, xaxis, axes, anchors):
     """World axis and anchor of each of leg k's dofs into ``axes``, ``anchors`` (n, 3)."""
     dofs = lay.leg_dofs[k]
@@ -209,7 +209,7 @@ def leg_dof_frames_into(lay, k, xmat, xanchor, xaxis, axes, anchors):
                    anchors[c])
 
 
-@njit(cache=True, inline="always")
+@njit(inline="always")
 def loop_rows_into(Jc, lay, k, s, cols, xpos, xmat, axes, anchors, p1, p2):
     """Leg k's loop s: its two anchor points p1, p2 (world) and the rows 3s … 3s + 2 of the
     loop-closure Jacobian J(p1) − J(p2) over the leg dofs ``cols`` (local indices)."""
@@ -252,7 +252,7 @@ class LegWork(NamedTuple):
     op: OpSpaceWork
 
 
-@njit(cache=True)
+@njit
 def leg_work(lay):
     """A :class:`LegWork` for the layout ``lay`` (:class:`LegLayout`)."""
     n, nd, nt = lay.leg_dofs.shape[1], lay.dep_l.shape[0], lay.task_l.shape[0]
@@ -267,7 +267,7 @@ def leg_work(lay):
                    np.empty((3, nt)), np.empty(3), np.empty(3), dep_work(nd, nt), op_space_work())
 
 
-@njit(cache=True)
+@njit
 def leg_task_dynamics_into(data, lay, work):
     """Per-leg J_leg, Λ, gravity term (task joints), x and ẋ in the task-space frame,
     written into ``work`` (:class:`LegWork`: ``work.J``, ``.Lam``, ``.grav``, ``.x``,
@@ -283,7 +283,7 @@ def leg_task_dynamics_into(data, lay, work):
     _leg_task_dynamics_sized(data, lay, work, CASSIE_LEG[0], CASSIE_LEG[1], CASSIE_LEG[2])
 
 
-@njit(cache=True, inline="always")
+@njit(inline="always")
 def _leg_task_dynamics_sized(data, lay, work, n, nt, na):
     """:func:`leg_task_dynamics_into` for n leg dofs, nt task and na active dofs given as
     arguments: inlined, so that Cassie's sizes (:data:`CASSIE_LEG`), known when compiling,
@@ -367,7 +367,7 @@ def _leg_task_dynamics_sized(data, lay, work, n, nt, na):
                 xd_out[k, r] += R_h[c, r] * v[c]
 
 
-@njit(cache=True)
+@njit
 def leg_task_dynamics(data, lay):
     """:func:`leg_task_dynamics_into` with a fresh workspace; returns J (2, 3, 3),
     Lam (2, 3, 3), grav (2, 3), x (2, 3), xd (2, 3)."""

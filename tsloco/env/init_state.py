@@ -31,12 +31,12 @@ from typing import NamedTuple
 import mujoco
 import numba
 import numpy as np
-from numba import njit
 
 from tsloco.dynamics.libmujoco import as_ptr, mj_forward, mj_resetDataKeyframe
 from tsloco.dynamics.mujoco_closure import (MAX_ITER, check_closed, close_loops_into, closure_work,
                                             dependent_velocity_into)
 from tsloco.dynamics.mujoco_compiled import LegLayout
+from tsloco.jit import njit
 from tsloco.references.library import SLICES, interpolate_into
 from tsloco.references.table import BASE_VX, BASE_VZ, Q_MOTOR, RefTable
 from tsloco.robot.state import RobotIndex
@@ -67,7 +67,7 @@ class InitArrays(NamedTuple):
     on_floor: bool
 
 
-@njit(cache=True)
+@njit
 def initial_state_into(m_ptr, d_ptr, f, dims, speed, phase, noise, a, lay, w, row):
     """Reset ``mjData`` ``d_ptr`` (field addresses ``f``, model sizes ``dims`` as in
     :class:`~tsloco.sim.batch.SimPointers`) to keyframe 0 and write the initial state at
@@ -115,7 +115,7 @@ def initial_state_into(m_ptr, d_ptr, f, dims, speed, phase, noise, a, lay, w, ro
     return worst
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(nogil=True)
 def reset_envs_into(lo, hi, models, data, fields, dims, envs, speeds, phases, noise, a, lay, worst):
     """:func:`initial_state_into` then ``mj_forward`` for the simulations ``envs[lo:hi]`` (their
     own mjModel ``models[e]``, mjData ``data[e]``, field addresses ``fields[e]``), without the

@@ -12,9 +12,9 @@ from __future__ import annotations
 
 import numba
 import numpy as np
-from numba import njit
 
 from tsloco.dynamics.mujoco_compiled import heading_from_quat
+from tsloco.jit import njit
 from tsloco.sim.batch import NBODY, NQ, NSITE, NV, QPOS, QVEL, SITE_XPOS, XPOS, BatchLoop, as_ptr
 
 OBS_LAYOUT = (("cmd_vx", 1), ("base_linvel", 3), ("base_angvel", 3), ("base_quat", 4), ("motor_pos", 10),
@@ -26,7 +26,7 @@ OBS_DIM = int(_ENDS[-1])
  PHASE) = (OBS_SLICES[name].start for name, _ in OBS_LAYOUT)
 
 
-@njit(cache=True)
+@njit
 def _assemble(obs, fields, dims, speed, phase, motor_q, motor_d, passive_q, passive_d, foot_site, pelvis):
     """Write every simulation's observation into ``obs`` (N, OBS_DIM)."""
     nq, nv, nbody, nsite = dims[NQ], dims[NV], dims[NBODY], dims[NSITE]
@@ -59,7 +59,7 @@ def _assemble(obs, fields, dims, speed, phase, motor_q, motor_d, passive_q, pass
         o[PHASE], o[PHASE + 1] = np.sin(ph), np.cos(ph)
 
 
-@njit(cache=True)
+@njit
 def _base_pose(out, fields, dims):
     for e in range(out.shape[0]):
         qpos = numba.carray(as_ptr(fields[e, QPOS]), (dims[NQ],))

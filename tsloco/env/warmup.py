@@ -32,6 +32,50 @@ def kernels(action: str) -> list:
     return [RUN[action], reset_envs_into, _assemble, _base_pose]
 
 
+def compile_law(action: str) -> None:
+    """Compile (into numba's cache) the controller law of ``action`` for the argument types
+    the 2 kHz loop gives it: the same types from Python, so the loop's own compile finds it
+    cached."""
+    from tsloco.control.laws import MODES, controller_torque_into, controller_work
+    from tsloco.dynamics.mujoco_compiled import MjArrays
+    from tsloco.sim.batch import BatchLoop
+
+    loop = BatchLoop(1, action, threads=1)
+    controller_torque_into(MODES[action], np.zeros(10), np.zeros(10), loop.reference.table[0, 0].copy(),
+                           loop.residual[0], MjArrays.of(loop.datas[0]), loop.layout, loop._control_gains,
+                           controller_work(loop.layout))
+
+
+def compile_resets() -> None:
+    """Compile (into numba's cache) the resets and the observation: the same for every action
+    space."""
+    from tsloco.env.init_state import InitialStates
+    from tsloco.env.observation import base_pose, observe
+    from tsloco.references.table import RefTable
+    from tsloco.sim.batch import BatchLoop
+
+    loop = BatchLoop(1, "joint", threads=1)
+    InitialStates(loop.m, RefTable.standing(loop.m), np.zeros(6)).reset_envs(
+        loop, np.zeros(1, np.int64), np.zeros(1), np.zeros(1), np.zeros((1, 6)))
+    observe(loop)
+    base_pose(loop)
+
+
+PARTS = {"law": compile_law, "resets": compile_resets}
+
+
+def _helper(part: str, action: str):
+    """A second process compiling ``part`` (numba holds the GIL while it compiles, so a
+    thread would not run beside the caller's compile), or None where it cannot start."""
+    import subprocess
+
+    try:
+        return subprocess.Popen([sys.executable, "-m", "tsloco.env.warmup", "--part", part, action],
+                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    except OSError:
+        return None
+
+
 def cached(dispatcher) -> bool:
     """Whether ``dispatcher`` is compiled in this process or has numba's cache index on disk."""
     if dispatcher.signatures:
@@ -68,6 +112,13 @@ class _ElapsedBar:
 
         self.listener = Tick()
 
+    def wait(self, proc) -> None:
+        """Wait for the process ``proc`` (None: nothing to wait for), the bar moving."""
+        while proc is not None and proc.poll() is None:
+            time.sleep(0.25)
+            self.bar.n = min(int(time.monotonic() - self.t0), self.bar.total)
+            self.bar.refresh()
+
     def __enter__(self):
         from numba.core import event
 
@@ -85,7 +136,12 @@ class _ElapsedBar:
 def ensure_compiled(loop, init) -> bool:
     """Compile the kernels of ``loop``'s action space (a :class:`~tsloco.sim.batch.BatchLoop`;
     ``init``: its :class:`~tsloco.env.init_state.InitialStates`) if numba has not cached
-    them yet, saying so first. Returns whether it compiled."""
+    them yet, saying so first. Returns whether it compiled.
+
+    The compile uses two processes: a second one compiles the controller law (task spaces)
+    or the resets (joint space) while this one compiles the resets or the loop, so that on
+    2 cores the wait is about the longest of them, not their sum. Whatever the second
+    process has not finished is compiled here (the result is the same either way)."""
     if os.environ.get("NUMBA_DISABLE_JIT") == "1" or all(cached(k) for k in kernels(loop.action)):
         return False
     from tsloco.env.observation import base_pose, observe
@@ -94,11 +150,19 @@ def ensure_compiled(loop, init) -> bool:
     expected = EXPECTED_S.get(loop.action, max(EXPECTED_S.values()))
     print(f"compiling the 2 kHz loop for action={loop.action} (numba): once per checkout, then cached in "
           f"tsloco/**/__pycache__; about {expected} s on 2 cores", file=sys.stderr, flush=True)
-    with _ElapsedBar(f"compiling action={loop.action}", expected):
+    with _ElapsedBar(f"compiling action={loop.action}", expected) as bar:
         scratch = BatchLoop(1, loop.action, loop.variant, loop.gains, loop.act_cfg, loop.reference, threads=1,
                             frame=loop.frame)
-        init.reset_envs(scratch, np.zeros(1, np.int64), np.zeros(1), np.zeros(1), np.zeros((1, 6)))
-        scratch.run(None, 1)
+        joint = loop.action == "joint"
+        helper = None if cached(kernels(loop.action)[0]) else _helper("resets" if joint else "law", loop.action)
+        if not joint:  # the resets here while the law compiles there; then the loop, the law cached
+            init.reset_envs(scratch, np.zeros(1, np.int64), np.zeros(1), np.zeros(1), np.zeros((1, 6)))
+            bar.wait(helper)
+            scratch.run(None, 1)
+        else:  # the loop here while the resets compile there; then the resets, cached
+            scratch.run(None, 1)
+            bar.wait(helper)
+            init.reset_envs(scratch, np.zeros(1, np.int64), np.zeros(1), np.zeros(1), np.zeros((1, 6)))
         observe(scratch)
         base_pose(scratch)
     return True
@@ -113,7 +177,11 @@ def main(argv=None) -> None:
     p = argparse.ArgumentParser(description=main.__doc__.split("\n\n")[0])
     p.add_argument("actions", nargs="*", default=["task", "joint"], choices=sorted(EXPECTED_S))
     p.add_argument("--fresh", action="store_true", help="time a first compile (empty NUMBA_CACHE_DIR)")
+    p.add_argument("--part", choices=sorted(PARTS), help=argparse.SUPPRESS)  # ensure_compiled's second process
     a = p.parse_args(argv)
+    if a.part:
+        PARTS[a.part](*([a.actions[0]] if a.part == "law" else []))
+        return
     if a.fresh:
         os.environ["NUMBA_CACHE_DIR"] = tempfile.mkdtemp(prefix="tsloco_numba_")
         from numba.core import config

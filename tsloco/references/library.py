@@ -23,7 +23,8 @@ import os
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
+
+from tsloco.jit import njit
 
 _DATA = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "data")
 # The packaged libraries by name (``reference.library``): the effort-minimal gaits (default) and
@@ -73,7 +74,7 @@ def channel_names() -> list[str]:
 
 
 # --- interpolation: the one rule, compiled; the 2 kHz kernel calls interpolate_into per tick
-@njit(cache=True)
+@njit
 def interpolate(table, speeds, v, phase):
     """Channels (n_channels,) at speed ``v`` and ``phase`` (scalars):
     :func:`interpolate_into` into a new array."""
@@ -82,7 +83,7 @@ def interpolate(table, speeds, v, phase):
     return out
 
 
-@njit(cache=True)
+@njit
 def interpolate_into(table, speeds, v, phase, out):
     """Channels at speed ``v`` and ``phase`` (scalars) into ``out`` (n_channels,).
 
@@ -109,7 +110,7 @@ def interpolate_into(table, speeds, v, phase, out):
         out[c] = (1 - ws) * a + ws * b
 
 
-@njit(cache=True)
+@njit
 def _interpolate_points(table, speeds, v, phase, out):
     for k in range(v.shape[0]):
         interpolate_into(table, speeds, v[k], phase[k], out[k])

@@ -12,8 +12,8 @@ from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
-from numba import njit
 
+from tsloco.jit import njit
 from tsloco.robot.model import FOOT_SITES, PELVIS, SIDES
 
 MOTOR_JOINTS = ("hip-roll", "hip-yaw", "hip-pitch", "knee", "foot")
@@ -24,7 +24,7 @@ PASSIVE_JOINTS = ("shin", "tarsus")  # measured passive joints (encoders), per l
 SPRING_JOINTS = ("shin", "heel-spring")
 
 
-@njit(cache=True)
+@njit
 def yaw_wxyz(w, x, y, z):
     """Heading angle (rad) of quaternions w, x, y, z (scalars or equal-shape arrays)."""
     return np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))

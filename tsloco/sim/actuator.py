@@ -16,9 +16,9 @@ from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
 
 from tsloco.defaults import conf_values
+from tsloco.jit import njit
 
 PAPER = "sim/actuator/paper.yaml"  # the defaults: the authors' actuator model
 
@@ -40,7 +40,7 @@ class ActuatorArrays(NamedTuple):
                    bool(config.speed_limit))
 
 
-@njit(cache=True)
+@njit
 def actuate_into(out, tau_cmd, omega, tau_max, omega_max, buffer, head, speed_limit):
     """The authors' actuator model for one tick: the applied τ into ``out``; returns the
     new head.
@@ -63,7 +63,7 @@ def actuate_into(out, tau_cmd, omega, tau_max, omega_max, buffer, head, speed_li
     return old
 
 
-@njit(cache=True)
+@njit
 def actuate(tau_cmd, omega, tau_max, omega_max, buffer, head, speed_limit):
     """:func:`actuate_into` into a new array; returns (applied τ, new head)."""
     out = np.empty(tau_cmd.shape[0])

@@ -33,13 +33,13 @@ from typing import NamedTuple
 import mujoco
 import numba
 import numpy as np
-from numba import njit
 
 from tsloco.control.gains import Gains
 from tsloco.control.laws import JOINT, TASK, TASK_IK, ControlGains, controller_law, controller_work
 from tsloco.dynamics.libmujoco import (OBJ_SITE, as_ptr, mj_comPos, mj_crb, mj_kinematics, mj_objectVelocity,
                                       mj_step1, mj_step2, profiler_timers)
 from tsloco.dynamics.mujoco_compiled import LegLayout, MjArrays
+from tsloco.jit import njit
 from tsloco.references.library import interpolate_into
 from tsloco.references.table import RefTable
 from tsloco.robot.model import SimVariant, build_model
@@ -137,7 +137,7 @@ class TickLogs(NamedTuple):
     ref: np.ndarray
 
 
-@njit(cache=True)
+@njit
 def _run_sim(e, n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, motors, layout, sums, opts,
              logs, mode, phase, alive, heads):
     """Simulation ``e``'s ``n_ticks`` ticks (the loop of the module docstring). One call per
@@ -224,7 +224,7 @@ def _run_sim(e, n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, 
     mj_kinematics(m_ptr, d_ptr)  # positions (sites) consistent with the final qpos
 
 
-@njit(cache=True, inline="always")
+@njit(inline="always")
 def _run_range(lo, hi, n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, motors, layout, sums, opts,
                logs, mode):
     phase, alive, heads = cmd.phase, cmd.alive, delay.heads
@@ -240,21 +240,21 @@ def _run_range(lo, hi, n_ticks, sims, cmd, table, speeds, dt, gains, actuators, 
 # thread its share (no parfor: its lowering cost a fifth of the compile). numpy's error
 # model (no ZeroDivisionError checks), inherited by everything it calls, is what the parfor
 # body had: without it the task loop is ≈ 12 % slower.
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(nogil=True)
 def _run_task(lo, hi, n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, motors, layout, sums, opts,
               logs):
     _run_range(lo, hi, n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, motors, layout, sums, opts,
                logs, TASK)
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(nogil=True)
 def _run_joint(lo, hi, n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, motors, layout, sums, opts,
                logs):
     _run_range(lo, hi, n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, motors, layout, sums, opts,
                logs, JOINT)
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(nogil=True)
 def _run_task_ik(lo, hi, n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, motors, layout, sums,
                  opts, logs):
     _run_range(lo, hi, n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, motors, layout, sums, opts,

@@ -19,8 +19,8 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
 
+from tsloco.jit import njit
 from tsloco.references.table import BASE_VX, BASE_VZ, BASE_Z, F_REF, PHI as REF_PHI
 
 # the sums, in order: (name, entries); two entries are left, right; six are left xyz, right xyz
@@ -51,14 +51,14 @@ class TickSumOptions(NamedTuple):
     swing_vel_weight: bool  # weight the swing term by the foot speed
 
 
-@njit(cache=True)
+@njit
 def quat_w_abs(R, off):
     """|w| of the rotation matrix stored row-major at R[off:off+9]."""
     tr = R[off] + R[off + 4] + R[off + 8]
     return 0.5 * np.sqrt(max(1.0 + tr, 0.0))
 
 
-@njit(cache=True)
+@njit
 def accumulate_features(acc, qpos, qvel, qacc, site_xpos, site_xmat, site_vel, foot_site, ref, opts):
     """Add this tick's unscaled features to ``acc`` (N_FEATURES,), all but the GRF
     (:func:`add_grf`, after the step).
@@ -89,7 +89,7 @@ def accumulate_features(acc, qpos, qvel, qacc, site_xpos, site_xmat, site_vel, f
         acc[FREF + c] += ref[F_REF][c]
 
 
-@njit(cache=True)
+@njit
 def add_grf(acc, sensordata, grf_adr, out):
     """Add this tick's measured GRF (world, on the foot; the contact sensors at
     ``grf_adr`` (2,)) to ``acc``, and write it to ``out`` (6,)."""
