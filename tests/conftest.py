@@ -37,14 +37,20 @@ def pytest_collection_finish(session):
     root = pathlib.Path(__file__).resolve().parents[1] / "tsloco" / "sim" / "__pycache__"
     if any(root.glob("batch._run_sim-*.nbi")) or os.environ.get("NUMBA_DISABLE_JIT") == "1":
         return
+    import subprocess
+    import sys
     import time
 
     from tsloco.env.gym_env import CassieGymEnv
 
     t0 = time.perf_counter()
-    print("\ncompiling the 2 kHz loop once (numba, cached in tsloco/**/__pycache__) ...", flush=True)
-    for action in ("task", "joint"):
-        env = CassieGymEnv(action=action)
-        env.reset(seed=0)
-        env.step(np.zeros(env.action_space.shape, dtype=np.float32))
+    print("\ncompiling the 2 kHz loops once (numba, cached in tsloco/**/__pycache__) ...", flush=True)
+    # joint space and task residuals through IK in a second process, beside task space here
+    # (numba holds the GIL while it compiles): on 2 cores about the longest, not the sum
+    other = subprocess.Popen([sys.executable, "-m", "tsloco.env.warmup", "--serial", "joint", "task_ik"],
+                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    env = CassieGymEnv(action="task")
+    env.reset(seed=0)
+    env.step(np.zeros(env.action_space.shape, dtype=np.float32))
+    other.wait()
     print(f"compiled in {time.perf_counter() - t0:.0f} s", flush=True)

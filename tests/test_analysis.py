@@ -10,6 +10,7 @@ import sys
 import numpy as np
 import pandas as pd
 import pytest
+from cli import train
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
@@ -232,10 +233,7 @@ def trained(tmp_path_factory):
     """One 2-iteration run per action space, as a sweep directory."""
     sweep = tmp_path_factory.mktemp("runs")
     for i, space in enumerate(("task", "joint")):
-        r = subprocess.run([sys.executable, "-m", "tsloco.train", *TINY, f"action={space}",
-                            f"hydra.run.dir={sweep / f'{i}_{space}_s0'}"], cwd=ROOT, capture_output=True,
-                           text=True, timeout=300)
-        assert r.returncode == 0, r.stderr[-2000:]
+        train([*TINY, f"action={space}", f"hydra.run.dir={sweep / f'{i}_{space}_s0'}"], ROOT)
     return sweep
 
 
@@ -494,9 +492,7 @@ def test_robustness_vary_repeats_the_sweep_per_value(tmp_path, capsys):
 def saved_every_iteration(tmp_path_factory):
     """A 2-iteration task-space run with a checkpoint after each iteration."""
     d = tmp_path_factory.mktemp("steps") / "task_s0"
-    r = subprocess.run([sys.executable, "-m", "tsloco.train", *TINY, "action=task", "train.save_interval=1",
-                        f"hydra.run.dir={d}"], cwd=ROOT, capture_output=True, text=True, timeout=300)
-    assert r.returncode == 0, r.stderr[-2000:]
+    train([*TINY, "action=task", "train.save_interval=1", f"hydra.run.dir={d}"], ROOT)
     return str(d)
 
 

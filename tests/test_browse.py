@@ -9,6 +9,7 @@ import sys
 import numpy as np
 import pandas as pd
 import pytest
+from cli import train
 from test_rerun import column, read_blueprint, read_rrd
 
 TINY = ["env.num_envs=2", "env.workers=1", "ppo.samples_per_iteration=40", "ppo.minibatch_size=20",
@@ -17,9 +18,7 @@ HEADLINE = ("mean_reward", "mean_episode_length", "fall_rate", "mean_speed_error
 
 
 def _train(args, cwd):
-    r = subprocess.run([sys.executable, "-m", "tsloco.train", *args], cwd=cwd, capture_output=True, text=True,
-                       timeout=300)
-    assert r.returncode == 0, f"{r.stdout[-2000:]}\n{r.stderr[-3000:]}"
+    train(args, cwd)
 
 
 @pytest.fixture(scope="module")

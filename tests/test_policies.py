@@ -7,6 +7,7 @@ import subprocess
 import sys
 
 import pytest
+from cli import train
 
 TINY = ["env.num_envs=2", "env.workers=1", "ppo.samples_per_iteration=40", "ppo.minibatch_size=20",
         "train.iterations=2", "reference=standing"]
@@ -16,10 +17,7 @@ TINY = ["env.num_envs=2", "env.workers=1", "ppo.samples_per_iteration=40", "ppo.
 def library(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("policies")
     run = tmp / "run"
-    r = subprocess.run([sys.executable, "-m", "tsloco.train", *TINY, "action=task", "train.save_interval=1",
-                        f"hydra.run.dir={run}"],
-                       cwd=tmp, capture_output=True, text=True, timeout=300)
-    assert r.returncode == 0, r.stderr[-3000:]
+    train([*TINY, "action=task", "train.save_interval=1", f"hydra.run.dir={run}"], tmp)
     root = tmp / "lib"
     env = {**os.environ, "TSLOCO_POLICY_DIR": str(root)}
     r = subprocess.run([sys.executable, "-m", "tsloco.policies", "ship", str(run), "--name", "tiny"],

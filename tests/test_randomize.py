@@ -8,6 +8,7 @@ import os
 
 import numpy as np
 import pytest
+from cli import train
 
 
 @pytest.mark.parametrize("action", ["task", "joint", "task_ik"])
@@ -172,17 +173,13 @@ def test_training_and_evaluation_record_the_draws(tmp_path):
     an evaluation runs nominal unless it asks for ``randomize=dynamics`` (seeded draws, one
     per episode in eval.yaml); random pushes are refused there."""
     import csv
-    import subprocess
-    import sys
 
     import yaml
 
     run = tmp_path / "run"
-    r = subprocess.run([sys.executable, "-m", "tsloco.train", "env.num_envs=2", "env.workers=1",
-                        "ppo.samples_per_iteration=40", "ppo.minibatch_size=20", "train.iterations=1",
-                        "reference=standing", "randomize=dynamics_push", "randomize.push_time=[0,0.1]",
-                        f"hydra.run.dir={run}"], capture_output=True, text=True, timeout=600, cwd=tmp_path)
-    assert r.returncode == 0, r.stderr[-2000:]
+    train(["env.num_envs=2", "env.workers=1", "ppo.samples_per_iteration=40", "ppo.minibatch_size=20",
+           "train.iterations=1", "reference=standing", "randomize=dynamics_push", "randomize.push_time=[0,0.1]",
+           f"hydra.run.dir={run}"], tmp_path)
     row = list(csv.DictReader(open(run / "metrics.csv")))[0]
     assert int(row["pushes"]) >= 2  # every env's first episode is pushed within its first 5 steps
     assert 0.85 * 33 < float(row["dyn_mass_kg_mean"]) < 1.15 * 34 and 0 <= float(row["dyn_delay_ticks_max"]) <= 12

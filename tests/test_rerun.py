@@ -6,11 +6,11 @@ import csv
 import os
 import pathlib
 import subprocess
-import sys
 import uuid
 
 import numpy as np
 import pytest
+from cli import train
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 REF = "default" if (ROOT / "conf" / "reference" / "default.yaml").is_file() else "standing"
@@ -134,9 +134,7 @@ def test_train_rrd_scalars_rollouts_and_resume(tmp_path):
     args = ["env.num_envs=2", "env.workers=1", "ppo.samples_per_iteration=40", "ppo.minibatch_size=20",
             "train.iterations=2", "reference=standing", "env.episode_steps=10", "log.rerun_rollout_every=2",
             "log.rerun_hz=40", f"hydra.run.dir={run}"]
-    r = subprocess.run([sys.executable, "-m", "tsloco.train", *args], cwd=tmp_path, capture_output=True,
-                       text=True, timeout=300)
-    assert r.returncode == 0, r.stderr[-3000:]
+    train(args, tmp_path)
     assert subprocess.run(["rerun", "rrd", "verify", str(run / "train.rrd")], capture_output=True,
                           timeout=120).returncode == 0
     with open(run / "metrics.csv") as f:

@@ -11,15 +11,21 @@ import time
 
 import pytest
 import torch
+from cli import train
 
 TINY = ["env.num_envs=2", "env.workers=1", "ppo.samples_per_iteration=40", "ppo.minibatch_size=20",
         "train.iterations=1", "reference=standing"]
 
 
-def _train(args, tmp_path, timeout=300, check=True):
+def _train(args, tmp_path, check=True):
+    return train(args, tmp_path, check=check)
+
+
+def _train_shell(args, tmp_path, timeout=300):
+    """``python -m tsloco.train ARGS`` in a new interpreter (for what only a shell shows)."""
     r = subprocess.run([sys.executable, "-m", "tsloco.train", *args], cwd=tmp_path, capture_output=True,
                        text=True, timeout=timeout, env=dict(os.environ))
-    if check and r.returncode != 0:
+    if r.returncode != 0:
         raise AssertionError(f"train failed ({r.returncode}):\n{r.stdout[-3000:]}\n{r.stderr[-3000:]}")
     return r
 
@@ -132,8 +138,8 @@ def test_a_two_seed_sweep_through_submitit_runs_as_on_a_cluster(tmp_path):
     """``hydra/launcher=submitit_local``: submitit's machinery (pickled jobs, subprocesses,
     its own working directory) that ``hydra/launcher=slurm`` uses on a cluster."""
     sweep = tmp_path / "sweep"
-    _train(["hydra/launcher=submitit_local", *TINY, "seed=0..1", f"hydra.sweep.dir={sweep}",
-            "hydra.launcher.timeout_min=20"], tmp_path, timeout=1200)
+    _train_shell(["hydra/launcher=submitit_local", *TINY, "seed=0..1", f"hydra.sweep.dir={sweep}",
+                  "hydra.launcher.timeout_min=20"], tmp_path, timeout=1200)
     runs = sorted(p for p in os.listdir(sweep) if (sweep / p).is_dir() and not p.startswith("."))
     assert runs == ["0_task_s0", "1_task_s1"]
     for r in runs:

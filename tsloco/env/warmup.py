@@ -18,9 +18,9 @@ import time
 import numpy as np
 
 # First compile of each action space's kernels on 2 cores, the compiled resets included (seconds;
-# measured in a fresh clone's first ``python -m tsloco.train``: the task loop 83 s, the resets 31 s;
-# the joint loop 22-25 s, ``python -m tsloco.env.warmup --fresh task joint``): what the bar counts towards.
-EXPECTED_S = {"task": 100, "task_ik": 100, "joint": 50}
+# measured with ``python -m tsloco.env.warmup --fresh task joint`` on the idle machine: task
+# 55-70 s, joint about 30 s): what the bar counts towards.
+EXPECTED_S = {"task": 70, "task_ik": 70, "joint": 35}
 
 
 def kernels(action: str) -> list:
@@ -133,7 +133,7 @@ class _ElapsedBar:
         self.bar.close()
 
 
-def ensure_compiled(loop, init) -> bool:
+def ensure_compiled(loop, init, helper: bool = True) -> bool:
     """Compile the kernels of ``loop``'s action space (a :class:`~tsloco.sim.batch.BatchLoop`;
     ``init``: its :class:`~tsloco.env.init_state.InitialStates`) if numba has not cached
     them yet, saying so first. Returns whether it compiled.
@@ -141,7 +141,8 @@ def ensure_compiled(loop, init) -> bool:
     The compile uses two processes: a second one compiles the controller law (task spaces)
     or the resets (joint space) while this one compiles the resets or the loop, so that on
     2 cores the wait is about the longest of them, not their sum. Whatever the second
-    process has not finished is compiled here (the result is the same either way)."""
+    process has not finished is compiled here (the result is the same either way).
+    ``helper=False``: all of it in this process."""
     if os.environ.get("NUMBA_DISABLE_JIT") == "1" or all(cached(k) for k in kernels(loop.action)):
         return False
     from tsloco.env.observation import base_pose, observe
@@ -154,7 +155,8 @@ def ensure_compiled(loop, init) -> bool:
         scratch = BatchLoop(1, loop.action, loop.variant, loop.gains, loop.act_cfg, loop.reference, threads=1,
                             frame=loop.frame)
         joint = loop.action == "joint"
-        helper = None if cached(kernels(loop.action)[0]) else _helper("resets" if joint else "law", loop.action)
+        helper = (None if not helper or cached(kernels(loop.action)[0])
+                  else _helper("resets" if joint else "law", loop.action))
         if not joint:  # the resets here while the law compiles there; then the loop, the law cached
             init.reset_envs(scratch, np.zeros(1, np.int64), np.zeros(1), np.zeros(1), np.zeros((1, 6)))
             bar.wait(helper)
@@ -177,6 +179,7 @@ def main(argv=None) -> None:
     p = argparse.ArgumentParser(description=main.__doc__.split("\n\n")[0])
     p.add_argument("actions", nargs="*", default=["task", "joint"], choices=sorted(EXPECTED_S))
     p.add_argument("--fresh", action="store_true", help="time a first compile (empty NUMBA_CACHE_DIR)")
+    p.add_argument("--serial", action="store_true", help="compile in this process only (no second process)")
     p.add_argument("--part", choices=sorted(PARTS), help=argparse.SUPPRESS)  # ensure_compiled's second process
     a = p.parse_args(argv)
     if a.part:
@@ -194,7 +197,7 @@ def main(argv=None) -> None:
     for action in a.actions:
         t0 = time.perf_counter()
         loop = BatchLoop(1, action, threads=1)
-        ensure_compiled(loop, InitialStates(loop.m, RefTable.standing(loop.m), np.zeros(6)))
+        ensure_compiled(loop, InitialStates(loop.m, RefTable.standing(loop.m), np.zeros(6)), helper=not a.serial)
         print(f"{action}: {time.perf_counter() - t0:.1f} s", flush=True)
 
 
