@@ -15,6 +15,7 @@ import io
 import os
 import runpy
 import sys
+import warnings
 from typing import NamedTuple
 
 
@@ -36,7 +37,9 @@ def run_module(module: str, args, cwd) -> Result:
     try:
         with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
             try:
-                runpy.run_module(module, run_name="__main__", alter_sys=True)
+                with warnings.catch_warnings():  # runpy's note that this process imported it before
+                    warnings.filterwarnings("ignore", "'.*' found in sys.modules", RuntimeWarning)
+                    runpy.run_module(module, run_name="__main__", alter_sys=True)
             except SystemExit as e:
                 if isinstance(e.code, int) or e.code is None:
                     code = e.code or 0
