@@ -134,6 +134,9 @@ def _train(cfg: DictConfig) -> None:
 
 
 def main() -> None:
+    from tsloco.env.warmup import prestart
+
+    prestart(sys.argv[1:])  # a checkout's first run: its compile starts beside the imports
     argv = rewrite_argv(sys.argv[1:])
     validate_overrides(argv)
     argv = start_fork(argv)

@@ -62,6 +62,37 @@ def compile_resets() -> None:
 
 
 PARTS = {"law": compile_law, "resets": compile_resets}
+_STARTED: dict = {}  # part -> the process prestart() started for it, taken by ensure_compiled
+
+
+def prestart(argv) -> None:
+    """Start the first compile's second processes now, from the command line ``argv`` of
+    ``python -m tsloco.train``, so that they compile while this process still imports torch
+    and composes its configuration (≈ 8 s on 2 cores). Only where the loop of the action the
+    command names (``action=…``, else task space) is not in the checkout's cache; never for a
+    resume (its action is in the run) or a relocated cache (``NUMBA_CACHE_DIR``); under an
+    experiment without ``action=`` only the resets, which every action space shares. Cheap
+    when there is nothing to do: it reads a directory listing, numba is not imported."""
+    import pathlib
+
+    if os.environ.get("NUMBA_DISABLE_JIT") == "1" or os.environ.get("NUMBA_CACHE_DIR"):
+        return
+    if any(a.startswith(("resume=", "--cfg", "-c", "--help", "-h", "--info")) for a in argv):
+        return
+    named = [a.split("=", 1)[1] for a in argv if a.startswith("action=")]
+    action = named[-1] if named else "task"
+    if action not in EXPECTED_S:
+        return
+    pycache = pathlib.Path(__file__).resolve().parents[1] / "sim" / "__pycache__"
+    if any(pycache.glob(f"batch._run_{action}-*.nbi")):
+        return
+    parts = ["resets"]
+    if action != "joint" and (named or not any(a.startswith("+experiment") for a in argv)):
+        parts.append("law")
+    for part in parts:
+        proc = _helper(part, action)
+        if proc is not None:
+            _STARTED[part] = proc
 
 
 def _helper(part: str, action: str):
@@ -112,9 +143,9 @@ class _ElapsedBar:
 
         self.listener = Tick()
 
-    def wait(self, proc) -> None:
-        """Wait for the process ``proc`` (None: nothing to wait for), the bar moving."""
-        while proc is not None and proc.poll() is None:
+    def wait(self, *procs) -> None:
+        """Wait for the processes ``procs`` (None: nothing to wait for), the bar moving."""
+        while any(p is not None and p.poll() is None for p in procs):
             time.sleep(0.25)
             self.bar.n = min(int(time.monotonic() - self.t0), self.bar.total)
             self.bar.refresh()
@@ -155,15 +186,22 @@ def ensure_compiled(loop, init, helper: bool = True) -> bool:
         scratch = BatchLoop(1, loop.action, loop.variant, loop.gains, loop.act_cfg, loop.reference, threads=1,
                             frame=loop.frame)
         joint = loop.action == "joint"
-        helper = (None if not helper or cached(kernels(loop.action)[0])
-                  else _helper("resets" if joint else "law", loop.action))
+        started = dict(_STARTED)
+        _STARTED.clear()
+        if not started and helper and not cached(kernels(loop.action)[0]):
+            part = "resets" if joint else "law"
+            started = {part: _helper(part, loop.action)}
+        resets_there = "resets" in started
         if not joint:  # the resets here while the law compiles there; then the loop, the law cached
-            init.reset_envs(scratch, np.zeros(1, np.int64), np.zeros(1), np.zeros(1), np.zeros((1, 6)))
-            bar.wait(helper)
+            if not resets_there:
+                init.reset_envs(scratch, np.zeros(1, np.int64), np.zeros(1), np.zeros(1), np.zeros((1, 6)))
+            bar.wait(*started.values())
+            if resets_there:
+                init.reset_envs(scratch, np.zeros(1, np.int64), np.zeros(1), np.zeros(1), np.zeros((1, 6)))
             scratch.run(None, 1)
         else:  # the loop here while the resets compile there; then the resets, cached
             scratch.run(None, 1)
-            bar.wait(helper)
+            bar.wait(*started.values())
             init.reset_envs(scratch, np.zeros(1, np.int64), np.zeros(1), np.zeros(1), np.zeros((1, 6)))
         observe(scratch)
         base_pose(scratch)
