@@ -7,6 +7,9 @@ in about a second. :func:`ensure_compiled` finds out from numba's cache index wh
 is still to come; if so it prints one line saying what compiles, that it happens once, and
 about how long it takes, and compiles under a progress bar (elapsed time against that
 estimate), on a scratch simulation so that the caller's own simulations are untouched.
+Parts of it run in second processes (numba holds the GIL while it compiles): :func:`prestart`
+starts them from ``python -m tsloco.train``'s command line before its imports, and
+:func:`ensure_compiled` waits for them or starts its own.
 """
 
 from __future__ import annotations
