@@ -109,9 +109,9 @@ def run_row(run: str, a) -> dict | None:
     metrics = load_metrics(run)
     try:
         table = on_grid(read_table(run, None), a.grid)
-    except AnalysisError as exc:
-        print(f"warning: {exc}", file=sys.stderr)
-        table = pd.DataFrame({"iteration": [], "samples": [], "walks": []})
+    except AnalysisError as exc:  # a run not yet put to the bar is no seed that failed it
+        print(f"warning: {exc}; not counted", file=sys.stderr)
+        return None
     unconfirmed, hold = False, walk_measures(table, a.hold)["hold_samples"]  # the hold: the bar's own rows
     if a.confirmed and len(table):
         confirmed = table.get("walks_confirmed", pd.Series(np.nan, index=table.index))

@@ -83,8 +83,10 @@ def test_confirmed_counts_a_walk_only_when_its_second_evaluation_walks(tmp_path)
         t = pd.read_csv(path)
         t["walks_confirmed"] = [confirmed.get(i, np.nan) if w else np.nan for i, w in zip(t.iteration, t.walks)]
         t.to_csv(path, index=False)
+    e = _run(r, "e", [*step, "seed=4"], None)
+    os.remove(os.path.join(e, "walking_bar.csv"))  # a run not yet put to the bar: not counted as a seed
     plain = pd.DataFrame(step_sweep.main([r, "--out", str(tmp_path / "o1")])["runs"]).set_index("run")
-    assert list(plain["first_samples"]) == [300000] * 4
+    assert list(plain["first_samples"]) == [300000] * 4 and "e" not in plain.index
     res = step_sweep.main([r, "--confirmed", "--out", str(tmp_path / "o2")])
     runs = pd.DataFrame(res["runs"]).set_index("run")
     assert runs.loc["a", "first_samples"] == 400000 and not runs.loc["a", "unconfirmed"]
