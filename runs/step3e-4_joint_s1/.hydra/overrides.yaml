@@ -1,0 +1,6 @@
+- +experiment=step
+- action=joint
+- ppo.learning_rate=3e-4
+- seed=1
+- env.workers=1
+- train.iterations=1194
