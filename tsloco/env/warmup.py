@@ -58,10 +58,14 @@ def compile_resets() -> None:
     from tsloco.sim.batch import BatchLoop
 
     loop = BatchLoop(1, "joint", threads=1)
-    InitialStates(loop.m, RefTable.standing(loop.m), np.zeros(6)).reset_envs(
-        loop, np.zeros(1, np.int64), np.zeros(1), np.zeros(1), np.zeros((1, 6)))
+    _reset_one(InitialStates(loop.m, RefTable.standing(loop.m), np.zeros(6)), loop)
     observe(loop)
     base_pose(loop)
+
+
+def _reset_one(init, loop) -> None:
+    """The compiled resets on ``loop``'s simulation 0 (what compiles them)."""
+    init.reset_envs(loop, np.zeros(1, np.int64), np.zeros(1), np.zeros(1), np.zeros((1, 6)))
 
 
 PARTS = {"law": compile_law, "resets": compile_resets}
@@ -194,18 +198,17 @@ def ensure_compiled(loop, init, helper: bool = True) -> bool:
         if not started and helper and not cached(kernels(loop.action)[0]):
             part = "resets" if joint else "law"
             started = {part: _helper(part, loop.action)}
-        resets_there = "resets" in started
-        if not joint:  # the resets here while the law compiles there; then the loop, the law cached
-            if not resets_there:
-                init.reset_envs(scratch, np.zeros(1, np.int64), np.zeros(1), np.zeros(1), np.zeros((1, 6)))
-            bar.wait(*started.values())
-            if resets_there:
-                init.reset_envs(scratch, np.zeros(1, np.int64), np.zeros(1), np.zeros(1), np.zeros((1, 6)))
-            scratch.run(None, 1)
-        else:  # the loop here while the resets compile there; then the resets, cached
+        if joint:  # the loop here while the resets compile there; then the resets, cached
             scratch.run(None, 1)
             bar.wait(*started.values())
-            init.reset_envs(scratch, np.zeros(1, np.int64), np.zeros(1), np.zeros(1), np.zeros((1, 6)))
+            _reset_one(init, scratch)
+        else:  # the resets here (or there) while the law compiles there; then the loop, the law cached
+            if "resets" not in started:
+                _reset_one(init, scratch)
+            bar.wait(*started.values())
+            if "resets" in started:
+                _reset_one(init, scratch)
+            scratch.run(None, 1)
         observe(scratch)
         base_pose(scratch)
     return True
