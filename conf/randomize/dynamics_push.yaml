@@ -11,3 +11,13 @@ mass_scale: [0.85, 1.15]
 damping_scale: [0.5, 1.5]
 floor_friction: [0.4, 1.25]
 delay_ticks: [0, 12]
+obs_noise:                   # sensor noise, std per group, drawn every policy step (tsloco/env/sensors.py); 0 = perfect
+  base_orient: 0.0           # rad, a rotation of the pelvis frame
+  base_angvel: 0.0           # rad/s
+  base_linvel: 0.0           # m/s, the estimator's
+  motor_pos: 0.0             # rad
+  motor_vel: 0.0             # rad/s
+  passive_pos: 0.0           # rad, shin and tarsus
+  passive_vel: 0.0           # rad/s
+obs_noise_scale: 1.0         # multiplies every obs_noise std
+obs_delay: null              # [low, high] policy steps (25 ms) the observation is late, drawn per episode; null = none

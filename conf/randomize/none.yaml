@@ -9,3 +9,13 @@ mass_scale: [1.0, 1.0]     # dynamics off (randomize=dynamics draws them)
 damping_scale: [1.0, 1.0]
 floor_friction: null
 delay_ticks: null
+obs_noise:                   # sensor noise, std per group, drawn every policy step (tsloco/env/sensors.py); 0 = perfect
+  base_orient: 0.0           # rad, a rotation of the pelvis frame
+  base_angvel: 0.0           # rad/s
+  base_linvel: 0.0           # m/s, the estimator's
+  motor_pos: 0.0             # rad
+  motor_vel: 0.0             # rad/s
+  passive_pos: 0.0           # rad, shin and tarsus
+  passive_vel: 0.0           # rad/s
+obs_noise_scale: 1.0         # multiplies every obs_noise std
+obs_delay: null              # [low, high] policy steps (25 ms) the observation is late, drawn per episode; null = none

@@ -13,6 +13,8 @@ a_c in [−1, 1] sets the phase rate for its policy step, dφ/dt = (1 + clock ·
 as Policies Modulating Trajectory Generators (Iscen et al. 2018) let a policy set its
 generator's frequency: a step can be shortened or lengthened, e.g. to catch a push.
 
+Sensor noise and latency (``randomize.obs_noise``, ``obs_delay``): :mod:`tsloco.env.sensors`.
+
 Bad input: a non-finite action ends that episode (flag ``nan_action``, counter
 ``stats["nan_actions"]``); a diverging simulation ends it too (``diverged``);
 training goes on.
@@ -149,6 +151,15 @@ class CassieVecEnv(VecEnv):
             from tsloco.env.randomize import EpisodeDynamics
 
             self.dynamics = EpisodeDynamics(randomize, self.loop, seed)
+        self.sensors = self.obs_delay = None  # randomize.obs_noise / obs_delay: tsloco.env.sensors
+        if randomize is not None and randomize.sensor_noise:  # after the dynamics: they may own the models
+            from tsloco.env.sensors import SensorNoise
+
+            self.sensors = SensorNoise(randomize.noise_stds, self.loop, seed)
+        if randomize is not None and randomize.obs_delay is not None:
+            from tsloco.env.sensors import ObsDelay
+
+            self.obs_delay = ObsDelay(randomize.obs_delay, self.num_envs, seed)
         ensure_compiled(self.loop, self.init)  # a checkout's first run: say what compiles, and show it
         self._reset_envs(np.arange(self.num_envs))
         self._obs = self._observe()
@@ -172,6 +183,8 @@ class CassieVecEnv(VecEnv):
         self.loop.restart(envs, sp, ph)
         if self.pushes is not None:
             self.pushes.draw(envs)
+        if self.obs_delay is not None:
+            self.obs_delay.restart(envs)
         self.episode_length_buf[torch.as_tensor(envs)] = 0
         self.prev_action[envs] = 0.0
 
@@ -185,7 +198,13 @@ class CassieVecEnv(VecEnv):
         return self._obs.copy()
 
     def _observe(self) -> np.ndarray:
-        return observe(self.loop)
+        """The policy's observation now: of the true state, or (``randomize.obs_noise``) of the
+        estimate, this step's error drawn first and held for the controller's ticks;
+        (``obs_delay``) late."""
+        if self.sensors is not None:
+            self.sensors.draw()
+        obs = observe(self.loop, estimated=self.sensors is not None)
+        return obs if self.obs_delay is None else self.obs_delay.apply(obs)
 
     def tilt_deg(self) -> np.ndarray:
         """Angle (deg) between each pelvis's z axis and the world's: cos = 1 − 2(x² + y²)."""

@@ -5,7 +5,9 @@ velocity (3, pelvis frame); base quaternion w, x, y, z (4); motor positions (10)
 velocities (10) in the motor order; shin and tarsus positions (4) and velocities (4),
 left then right; feet relative to the base in the heading frame (6, left then right);
 sin and cos of 2π·phase (2). Everything is what the robot's state estimator provides
-(:mod:`tsloco.robot.state`), read straight from each simulation's ``mjData``.
+(:mod:`tsloco.robot.state`), read straight from each simulation's ``mjData``, or with
+sensor noise (``randomize.obs_noise``) from the estimate the controller reads
+(:mod:`tsloco.sim.estimate`, :mod:`tsloco.env.sensors`).
 """
 
 from __future__ import annotations
@@ -75,10 +77,12 @@ def base_pose(loop: BatchLoop, out: np.ndarray | None = None) -> np.ndarray:
     return out
 
 
-def observe(loop: BatchLoop, out: np.ndarray | None = None) -> np.ndarray:
-    """(N, OBS_DIM) observations of all of ``loop``'s simulations at their current state."""
+def observe(loop: BatchLoop, out: np.ndarray | None = None, estimated: bool = False) -> np.ndarray:
+    """(N, OBS_DIM) observations of all of ``loop``'s simulations at their current state;
+    ``estimated``: of the state estimate in the controller's ``mjData`` instead
+    (sensor noise, :meth:`~tsloco.sim.batch.BatchLoop.write_estimates` first)."""
     out = np.empty((loop.n, OBS_DIM)) if out is None else out
     idx = loop.idx
-    _assemble(out, loop.sims.fields, loop.sims.dims, loop.speed, loop.phase, idx.motor_qpos, idx.motor_dof,
+    _assemble(out, loop.sims.ctrl_fields if estimated else loop.sims.fields, loop.sims.dims, loop.speed, loop.phase, idx.motor_qpos, idx.motor_dof,
               idx.passive_qpos, idx.passive_dof, idx.foot_site, int(idx.pelvis_body))
     return out

@@ -25,6 +25,10 @@ a mass change ``mj_setConst`` recomputes the model's derived constants (subtree 
 matrix and centres of mass from a nominal ``mjData`` fed the estimated state, so what it
 knows is what a robot's controller knows, the nominal model.
 
+Sensors (``obs_noise``, ``obs_noise_scale``, ``obs_delay``): the state estimate the policy
+and the controller read, with noise and the policy's observation late
+(:mod:`tsloco.env.sensors`); validated here, before any run directory exists.
+
 The same pelvis-force helpers serve ``tsloco.eval``'s deterministic pushes
 (:mod:`tsloco.eval.perturb`).
 """
@@ -39,12 +43,16 @@ import numpy as np
 from tsloco.robot.state import heading_rotation
 
 PELVIS = "cassie-pelvis"
-RANDOMIZE = ("none", "push", "dynamics", "dynamics_push")
+RANDOMIZE = ("none", "push", "dynamics", "dynamics_push", "sensors", "robust")
+# sensor-noise groups of randomize.obs_noise (std, unit): the observation's state parts (env/observation.py)
+NOISE_GROUPS = {"base_orient": "rad, a rotation of the pelvis frame", "base_angvel": "rad/s", "base_linvel": "m/s",
+                "motor_pos": "rad", "motor_vel": "rad/s", "passive_pos": "rad", "passive_vel": "rad/s"}
 NOMINAL = {"mass_scale": (1.0, 1.0), "damping_scale": (1.0, 1.0), "floor_friction": None, "delay_ticks": None}
 
 
-def _range(name: str, value, low: float = 0.0, integer: bool = False):
-    """``[lo, hi]`` of ``randomize.<name>`` checked (lo <= hi, lo >= ``low``), or None."""
+def _range(name: str, value, low: float = 0.0, integer: str | None = None):
+    """``[lo, hi]`` of ``randomize.<name>`` checked (lo <= hi, lo >= ``low``; ``integer``: whole, in
+    those units), or None."""
     if value is None:
         return None
     try:
@@ -54,8 +62,33 @@ def _range(name: str, value, low: float = 0.0, integer: bool = False):
     if not (math.isfinite(lo) and math.isfinite(hi) and low <= lo <= hi):
         raise ValueError(f"randomize.{name} must be [low, high] with {low:g} <= low <= high, got {list(value)}")
     if integer and (lo != int(lo) or hi != int(hi)):
-        raise ValueError(f"randomize.{name} must be whole ticks, got {list(value)}")
+        raise ValueError(f"randomize.{name} must be whole {integer}, got {list(value)}")
     return (int(lo), int(hi)) if integer else (lo, hi)
+
+
+def _noise(node, scale) -> dict[str, float]:
+    """``randomize.obs_noise`` checked: {group: std >= 0}, every group of :data:`NOISE_GROUPS`
+    present (missing: 0), each multiplied by ``obs_noise_scale``."""
+    try:
+        scale = float(scale)
+    except (TypeError, ValueError):
+        raise ValueError(f"randomize.obs_noise_scale must be a number >= 0, got {scale!r}") from None
+    if not (math.isfinite(scale) and scale >= 0):
+        raise ValueError(f"randomize.obs_noise_scale must be a number >= 0, got {scale}")
+    node = dict(node or {})
+    out = {}
+    for group, value in node.items():
+        if group not in NOISE_GROUPS:
+            raise ValueError(f"unknown randomize.obs_noise group {group!r}; valid: {', '.join(NOISE_GROUPS)}")
+        try:
+            std = float(0.0 if value is None else value)
+        except (TypeError, ValueError):
+            raise ValueError(f"randomize.obs_noise.{group} must be a std >= 0 ({NOISE_GROUPS[group]}), "
+                             f"got {value!r}") from None
+        if not (math.isfinite(std) and std >= 0):
+            raise ValueError(f"randomize.obs_noise.{group} must be a std >= 0 ({NOISE_GROUPS[group]}), got {value}")
+        out[group] = std
+    return {g: out.get(g, 0.0) * scale for g in NOISE_GROUPS}
 
 
 @dataclass
@@ -71,6 +104,9 @@ class RandomizeConfig:
     damping_scale: tuple = (1.0, 1.0)  # per joint
     floor_friction: tuple | None = None  # the floor's sliding friction; None = the model's
     delay_ticks: tuple | None = None  # actuator delay (2 kHz ticks); None = sim.actuator's
+    obs_noise: dict | None = None  # sensor noise: std per NOISE_GROUPS group; None or 0 = perfect sensors
+    obs_noise_scale: float = 1.0  # multiplies every obs_noise std (the sweep's 0, 1, 2, 4x)
+    obs_delay: tuple | None = None  # [low, high] policy steps the observation is late, per episode; None = 0
 
     def __post_init__(self):
         if self.name not in RANDOMIZE:
@@ -93,7 +129,13 @@ class RandomizeConfig:
         self.mass_scale = _range("mass_scale", self.mass_scale, 0.01)
         self.damping_scale = _range("damping_scale", self.damping_scale, 0.0)
         self.floor_friction = _range("floor_friction", self.floor_friction, 1e-3)
-        self.delay_ticks = _range("delay_ticks", self.delay_ticks, 0.0, integer=True)
+        self.delay_ticks = _range("delay_ticks", self.delay_ticks, 0.0, integer="ticks")
+        self.noise_stds = _noise(self.obs_noise, self.obs_noise_scale)
+        if isinstance(self.obs_delay, (int, float)) and not isinstance(self.obs_delay, bool):
+            self.obs_delay = (self.obs_delay, self.obs_delay)  # one value: every episode's
+        self.obs_delay = _range("obs_delay", self.obs_delay, 0.0, integer="policy steps")
+        if self.obs_delay == (0, 0):
+            self.obs_delay = None
         if self.mass_scale is None or self.damping_scale is None:
             raise ValueError("randomize.mass_scale and randomize.damping_scale must be [low, high] ([1, 1]: off)")
 
@@ -106,6 +148,11 @@ class RandomizeConfig:
     @property
     def pushes(self) -> bool:
         return self.push_force_max > 0
+
+    @property
+    def sensor_noise(self) -> bool:
+        """Whether the policy and the controller read a noisy estimate of the state."""
+        return any(v > 0 for v in self.noise_stds.values())
 
     @property
     def masses(self) -> bool:

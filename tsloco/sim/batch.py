@@ -45,6 +45,7 @@ from tsloco.references.table import RefTable
 from tsloco.robot.model import SimVariant, build_model
 from tsloco.robot.state import RobotIndex
 from tsloco.sim.actuator import ActuatorArrays, ActuatorConfig, actuate_into
+from tsloco.sim.estimate import Estimate, estimate_into
 from tsloco.sim.tick_sums import N_FEATURES, TickSumOptions, accumulate_features, add_grf
 
 ACTIONS = ("task", "joint", "task_ik")  # laws.MODES: the paper's two, and task residuals through IK
@@ -68,7 +69,8 @@ class SimPointers(NamedTuple):
     the controller reads its model quantities from; the simulation's own unless
     ``own_ctrl``, where it is a second ``mjData`` of the nominal model into which every
     tick copies the estimated state (so a simulation with randomized masses does not
-    tell the controller its true mass matrix)."""
+    tell the controller its true mass matrix, and sensor noise reaches the controller:
+    :mod:`tsloco.sim.estimate`)."""
 
     model: int
     data: np.ndarray
@@ -138,7 +140,7 @@ class TickLogs(NamedTuple):
 
 
 @njit
-def _run_sim(e, n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, motors, layout, sums, opts,
+def _run_sim(e, n_ticks, sims, est, cmd, table, speeds, dt, gains, actuators, delay, motors, layout, sums, opts,
              logs, mode, phase, alive, heads):
     """Simulation ``e``'s ``n_ticks`` ticks (the loop of the module docstring). One call per
     simulation and policy step. The per-tick functions (reference, reward features, controller
@@ -176,20 +178,25 @@ def _run_sim(e, n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, 
     acc[:] = 0.0
     q = np.empty(10)
     qd = np.empty(10)
+    omega = np.empty(10)  # the actuator model's motor speeds: the truth (physics, not the estimate)
     ref = np.empty(table.shape[2])
     applied = np.empty(10)
     work = controller_work(layout)  # everything the controller writes: no allocation per tick
     for t in range(n_ticks):
         mj_step1(m_ptr, d_ptr)
         if sims.own_ctrl:  # the estimated state into the nominal model: kinematics, CoMs, mass matrix
-            c_qpos[:] = qpos
-            c_qvel[:] = qvel
+            if est.on:  # with the estimator's error of this policy step (sensor noise)
+                estimate_into(c_qpos, c_qvel, qpos, qvel, est.dq[e], est.dv[e], est.rot[e])
+            else:
+                c_qpos[:] = qpos
+                c_qvel[:] = qvel
             mj_kinematics(nominal, c_ptr)
             mj_comPos(nominal, c_ptr)
             mj_crb(nominal, c_ptr)
-        for i in range(10):
-            q[i] = qpos[motors.qpos[i]]
-            qd[i] = qvel[motors.dof[i]]
+        for i in range(10):  # the encoders, as the estimate has them; the motors' true speed
+            q[i] = c_qpos[motors.qpos[i]]
+            qd[i] = c_qvel[motors.dof[i]]
+            omega[i] = qvel[motors.dof[i]]
         interpolate_into(table, speeds, cmd.speed[e], phase[e], ref)
         for k in range(2):
             mj_objectVelocity(m_ptr, d_ptr, OBJ_SITE, layout.foot_site[k], vel6.ctypes.data, 0)
@@ -198,7 +205,7 @@ def _run_sim(e, n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, 
                             ref, opts)
         # only this action space's law is compiled in: ``mode`` is a compile-time constant
         controller_law(mode, q, qd, ref, cmd.residual[e], data, layout, gains, work)
-        heads[e] = actuate_into(applied, work.tau, qd, actuators.tau_max, actuators.omega_max,
+        heads[e] = actuate_into(applied, work.tau, omega, actuators.tau_max, actuators.omega_max,
                                 line, heads[e], actuators.speed_limit)
         for i in range(10):
             ctrl[actuators.actuator_id[i]] = applied[i] / actuators.gear[i]
@@ -225,13 +232,13 @@ def _run_sim(e, n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, 
 
 
 @njit(inline="always")
-def _run_range(lo, hi, n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, motors, layout, sums, opts,
-               logs, mode):
+def _run_range(lo, hi, n_ticks, sims, est, cmd, table, speeds, dt, gains, actuators, delay, motors, layout, sums,
+               opts, logs, mode):
     phase, alive, heads = cmd.phase, cmd.alive, delay.heads
     for e in range(lo, hi):
         if alive[e]:
-            _run_sim(e, n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, motors, layout, sums, opts,
-                     logs, mode, phase, alive, heads)
+            _run_sim(e, n_ticks, sims, est, cmd, table, speeds, dt, gains, actuators, delay, motors, layout, sums,
+                     opts, logs, mode, phase, alive, heads)
 
 
 # One entry point per action space, its mode a constant: each compiles only its own
@@ -241,27 +248,40 @@ def _run_range(lo, hi, n_ticks, sims, cmd, table, speeds, dt, gains, actuators, 
 # model (no ZeroDivisionError checks), inherited by everything it calls, is what the parfor
 # body had: without it the task loop is ≈ 12 % slower.
 @njit(nogil=True)
-def _run_task(lo, hi, n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, motors, layout, sums, opts,
-              logs):
-    _run_range(lo, hi, n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, motors, layout, sums, opts,
-               logs, TASK)
+def _run_task(lo, hi, n_ticks, sims, est, cmd, table, speeds, dt, gains, actuators, delay, motors, layout, sums,
+              opts, logs):
+    _run_range(lo, hi, n_ticks, sims, est, cmd, table, speeds, dt, gains, actuators, delay, motors, layout, sums,
+               opts, logs, TASK)
 
 
 @njit(nogil=True)
-def _run_joint(lo, hi, n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, motors, layout, sums, opts,
-               logs):
-    _run_range(lo, hi, n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, motors, layout, sums, opts,
-               logs, JOINT)
+def _run_joint(lo, hi, n_ticks, sims, est, cmd, table, speeds, dt, gains, actuators, delay, motors, layout, sums,
+               opts, logs):
+    _run_range(lo, hi, n_ticks, sims, est, cmd, table, speeds, dt, gains, actuators, delay, motors, layout, sums,
+               opts, logs, JOINT)
 
 
 @njit(nogil=True)
-def _run_task_ik(lo, hi, n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, motors, layout, sums,
-                 opts, logs):
-    _run_range(lo, hi, n_ticks, sims, cmd, table, speeds, dt, gains, actuators, delay, motors, layout, sums, opts,
-               logs, TASK_IK)
+def _run_task_ik(lo, hi, n_ticks, sims, est, cmd, table, speeds, dt, gains, actuators, delay, motors, layout,
+                 sums, opts, logs):
+    _run_range(lo, hi, n_ticks, sims, est, cmd, table, speeds, dt, gains, actuators, delay, motors, layout, sums,
+               opts, logs, TASK_IK)
 
 
 RUN = {"task": _run_task, "joint": _run_joint, "task_ik": _run_task_ik}
+
+
+@njit(nogil=True)
+def _write_estimates(lo, hi, sims, est):
+    """Simulations lo … hi − 1: the estimate of their current state into the controller's
+    ``mjData`` and its kinematics (what the next step's first tick computes)."""
+    nq, nv = sims.dims[NQ], sims.dims[NV]
+    for e in range(lo, hi):
+        f, fc = sims.fields[e], sims.ctrl_fields[e]
+        estimate_into(numba.carray(as_ptr(fc[QPOS]), (nq,)), numba.carray(as_ptr(fc[QVEL]), (nv,)),
+                      numba.carray(as_ptr(f[QPOS]), (nq,)), numba.carray(as_ptr(f[QVEL]), (nv,)),
+                      est.dq[e], est.dv[e], est.rot[e])
+        mj_kinematics(sims.model, sims.ctrl_data[e])
 
 
 class BatchLoop:
@@ -302,6 +322,7 @@ class BatchLoop:
         self.residual, self.speed, self.phase, self.period, self.alive = self.cmd
         self.models = [self.m] * n_envs  # each simulation's model: the nominal one (own_models: copies)
         self.ctrl_datas = None  # own_models(controller_nominal=True): the controller's nominal mjData
+        self.est = Estimate.zeros(n_envs, self.m.nq, self.m.nv)  # the estimator's error (use_estimate: read)
         self.delay = DelayLines(np.zeros((n_envs, self.act_cfg.delay_ticks + 1, 10)), np.zeros(n_envs, np.int64),
                                 np.full(n_envs, self.act_cfg.delay_ticks + 1, np.int64))
         self.buffers, self.heads, self.lengths = self.delay
@@ -335,8 +356,29 @@ class BatchLoop:
         import copy
 
         self.models = [copy.copy(self.m) for _ in range(self.n)]
-        self.ctrl_datas = [mujoco.MjData(self.m) for _ in range(self.n)] if controller_nominal else None
+        if controller_nominal and self.ctrl_datas is None:
+            self.ctrl_datas = [mujoco.MjData(self.m) for _ in range(self.n)]
         self.sims = SimPointers.of(self.m, self.datas, self.models, self.ctrl_datas)
+
+    def use_estimate(self) -> Estimate:
+        """Let the controller read an estimate of the state (sensor noise, :mod:`tsloco.sim.estimate`):
+        it gets its own ``mjData`` of the nominal model (as with :meth:`own_models`); returns
+        :attr:`est`, whose arrays the caller fills every policy step."""
+        if self.ctrl_datas is None:
+            self.ctrl_datas = [mujoco.MjData(self.m) for _ in range(self.n)]
+            for c, d in zip(self.ctrl_datas, self.datas):
+                c.qpos[:], c.qvel[:] = d.qpos, d.qvel
+                mujoco.mj_kinematics(self.m, c)
+            self.sims = SimPointers.of(self.m, self.datas, self.models, self.ctrl_datas)
+        self.est = self.est._replace(on=True)
+        return self.est
+
+    def write_estimates(self) -> None:
+        """The estimate (:attr:`est`) of every simulation's current state into the controller's
+        ``mjData``, with its kinematics: the policy's observation reads it there."""
+        if not self.est.on:
+            raise RuntimeError("write_estimates needs use_estimate() first")
+        self.in_threads(_write_estimates, self.n, self.sims, self.est)
 
     def set_delays(self, envs, ticks) -> None:
         """The actuator delay (2 kHz ticks) of the simulations ``envs`` from their next
@@ -409,9 +451,9 @@ class BatchLoop:
         if residual is not None:
             self.residual[:] = residual
         logs = self._logs(n_ticks) if log else self._no_logs
-        self.in_threads(RUN[self.action], self.n, n_ticks, self.sims, self.cmd, self.reference.table, self.reference.speeds, self.dt,
-                          self._control_gains, self.actuators, self.delay, self.motors, self.layout,
-                          self.features, TickSumOptions(float(swing_height), bool(swing_vel_weight)), logs)
+        self.in_threads(RUN[self.action], self.n, n_ticks, self.sims, self.est, self.cmd, self.reference.table,
+                        self.reference.speeds, self.dt, self._control_gains, self.actuators, self.delay, self.motors,
+                        self.layout, self.features, TickSumOptions(float(swing_height), bool(swing_vel_weight)), logs)
         if log:
             return {"tau": logs.tau, "x": logs.x, "x_target": logs.x_target, "qpos": logs.qpos,
                     "qvel": logs.qvel, "grf": logs.grf, "ref": logs.ref}

@@ -1,0 +1,19 @@
+# @package randomize
+# Sensor noise and latency alone (tsloco/env/sensors.py), at the anchors' levels: the policy and the
+# controller read the state through the noise; the dynamics are nominal and nothing pushes.
+# The robust recipe's sensors (randomize=robust has the same obs_noise and obs_delay).
+#   python -m tsloco.eval checkpoint=pretrained:task randomize=sensors
+defaults:
+  - none
+  - _self_
+name: sensors
+obs_noise:                   # std, held over a policy step: legged_gym's per-step noise (uniform +-a) as a/sqrt(3),
+  base_orient: 0.03          # rad   (gravity 0.05)  above the MJCF's per-sample sensor noise (gyro 5e-4 rad/s,
+  base_angvel: 0.1           # rad/s (ang_vel 0.2)   shin/tarsus encoders 2e-4 rad) and within osudrl's +-0.05 rad
+  base_linvel: 0.05          # m/s   (lin_vel 0.1)   encoder noise
+  motor_pos: 0.006           # rad   (dof_pos 0.01)
+  motor_vel: 0.9             # rad/s (dof_vel 1.5)
+  passive_pos: 0.006         # rad
+  passive_vel: 0.9           # rad/s
+obs_noise_scale: 1.0         # the sweep: analysis/robustness.py --vary randomize.obs_noise_scale=0,1,2,4
+obs_delay: [0, 1]            # policy steps the observation is late, per episode: 0 or 25 ms (sim-to-real: tens of ms)
