@@ -23,8 +23,13 @@ applies to any policy: the simulator (``sim.*``, e.g. the actuator delay
 ``init_noise``, ``init_joint_vel``, ``stochastic``, or ``randomize`` (``--vary
 randomize=none,dynamics``: the nominal simulator, then every episode's masses, damping,
 floor friction and actuator delay drawn as in training, from ``--seed``; a trained
-policy's env, gains and reward are its run's). Values split at commas outside brackets; ``summary.csv`` then has a row
-per value and ``robustness_vary.png`` draws survival against it, one line per push magnitude.
+policy's env, gains and reward are its run's), or one ``randomize.*`` key. Values split at commas outside brackets;
+``summary.csv`` then has a row per value and ``robustness_vary.png`` draws survival against it, one line per push
+magnitude. ``--set KEY=VALUE`` (repeatable, the same keys) applies to every episode of the sweep: the sensor-noise
+sweep is ``--set randomize=sensors --vary randomize.obs_noise_scale=0,1,2,4`` (tsloco/env/sensors.py).
+
+Survival comes with its 95 % binomial confidence interval (Clopper–Pearson, ``scipy.stats.binomtest``):
+``survival_lo``, ``survival_hi`` in ``summary.csv``.
 
     python analysis/robustness.py --policy pretrained:task --policy pretrained:joint
 """
@@ -63,6 +68,8 @@ def parse_args(argv=None):
     p.add_argument("--tol", type=float, default=0.15, help="recovered: |v - cmd| within this, m/s (default 0.15)")
     p.add_argument("--vary", default=None, metavar="KEY=V1,V2,...",
                    help="repeat the sweep for each value of one tsloco.eval setting (e.g. sim.actuator.delay_ticks=0,6,12)")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", dest="fixed",
+                   help="an evaluation setting for every episode (sim.*, randomize..., as --vary's keys); repeatable")
     p.add_argument("--seed", type=int, default=0, help="initial-state seed, as tsloco.eval's")
     p.add_argument("--workers", type=int, default=1, help="threads stepping the simulations")
     p.add_argument("--out", default=None, help="output folder (default outputs/figures/robustness)")
@@ -81,7 +88,18 @@ def _sweep(a):
         raise AnalysisError("--push-time + --duration must end before --seconds")
     # a zero force has no direction: one episode set for it
     pushes = [(f, d) for f in forces for d in (dirs if f > 0 else ["none"])]
+    for item in a.fixed:
+        key, eq, value = item.partition("=")
+        if not eq or not value.strip():
+            raise AnalysisError(f"--set: expected KEY=VALUE, got {item!r}")
+        _check_key(key.strip(), "--set")
     return speeds, pushes, phases, _vary(a.vary)
+
+
+def _check_key(key: str, flag: str) -> None:
+    if not (key.startswith(("sim.", "randomize.")) or key in VARY_EVAL_KEYS):
+        raise AnalysisError(f"{flag} {key}: only sim.*, randomize.* and {', '.join(VARY_EVAL_KEYS)} apply to every "
+                            "policy (a trained policy's env, gains and reward are its run's)")
 
 
 def _vary(text: str | None) -> tuple[str | None, list[str]]:
@@ -105,10 +123,16 @@ def _vary(text: str | None) -> tuple[str | None, list[str]]:
     key = key.strip()
     if not eq or not out:
         raise AnalysisError(f"--vary: expected KEY=V1,V2,..., got {text!r}")
-    if not (key.startswith("sim.") or key in VARY_EVAL_KEYS):
-        raise AnalysisError(f"--vary {key}: only sim.* and {', '.join(VARY_EVAL_KEYS)} apply to every policy "
-                            "(a trained policy's env, gains and reward are its run's)")
+    _check_key(key, "--vary")
     return key, out
+
+
+def survival_ci(survived, episodes, level: float = 0.95) -> tuple[np.ndarray, np.ndarray]:
+    """Clopper–Pearson (exact binomial) intervals of survival, per row: (low, high)."""
+    from scipy.stats import binomtest
+
+    cis = [binomtest(int(k), int(n)).proportion_ci(level, method="exact") for k, n in zip(survived, episodes)]
+    return np.array([c.low for c in cis]), np.array([c.high for c in cis])
 
 
 def episode_metrics(df: pd.DataFrame, tol: float, push_start: float, push_end: float) -> pd.DataFrame:
@@ -176,7 +200,7 @@ def run(a):
         ux, uy = DIRECTIONS.get(direction, (0.0, 0.0))
         ov = [*spec["overrides"], f"phase={phase}", f"perturb.push_force=[{force * ux},{force * uy},0.0]",
               f"perturb.push_time={a.push_time}", f"perturb.push_duration={a.duration}", f"workers={a.workers}",
-              "log.progress=false", *([f"{vary_key}={value}"] if vary_key else [])]
+              "log.progress=false", *a.fixed, *([f"{vary_key}={value}"] if vary_key else [])]
         tag = f"{spec['label'].replace(':', '_').replace(' ', '_')}_f{force:g}_{direction}_p{phase:g}"
         if vary_key:
             tag += f"_v{vary_values.index(value)}"  # the value's place in --vary
@@ -196,9 +220,12 @@ def run(a):
                     speed_error_after=("speed_error_after", "mean"), peak_side_speed=("peak_side_speed", "mean"))
                .reset_index())
     summary["survival"] = 1.0 - summary["falls"] / summary["episodes"]
+    summary["survival_lo"], summary["survival_hi"] = survival_ci(summary["episodes"] - summary["falls"],
+                                                                 summary["episodes"])
     summary.to_csv(os.path.join(out, "summary.csv"), index=False)
     doc = {"options": {k: getattr(a, k) for k in ("policy", "action", "speeds", "forces", "directions", "phases",
-                                                   "push_time", "duration", "seconds", "tol", "seed", "vary")},
+                                                   "push_time", "duration", "seconds", "tol", "seed", "vary",
+                                                   "fixed")},
            "push_end_s": float(push_end), "summary": summary.to_dict(orient="records")}
     write_json(doc, os.path.join(out, "robustness.json"))
     labels = [s["label"] for s in specs]
@@ -252,8 +279,8 @@ def _vary_figure(summary: pd.DataFrame, labels, key: str, values: list[str], pat
 def report(res):
     s = res["summary"]
     with pd.option_context("display.width", 160):
-        print(s[["policy", "vary", "value", "force_N", "direction", "episodes", "falls", "survival", "recover_s_median",
-                 "speed_error_after"]].to_string(index=False))
+        print(s[["policy", "vary", "value", "force_N", "direction", "episodes", "falls", "survival", "survival_lo",
+                 "survival_hi", "recover_s_median", "speed_error_after"]].to_string(index=False))
     print(f"-> {res['out']}")
 
 

@@ -487,6 +487,30 @@ def test_robustness_vary_repeats_the_sweep_per_value(tmp_path, capsys):
     assert "only sim.*" in capsys.readouterr().err
 
 
+def test_robustness_sensor_noise_sweep_and_survival_intervals(tmp_path):
+    """``--set randomize=sensors --vary randomize.obs_noise_scale=0,2``: the noise reaches the
+    episodes (another trajectory); survival has its exact binomial CI."""
+    import yaml
+    from scipy.stats import beta
+
+    from analysis import robustness
+
+    res = robustness.main(["--policy", "zero", "--forces", "0", "--phases", "0", "--speeds", "0.5", "--seconds", "0.3",
+                           "--push-time", "0.1", "--set", "randomize=sensors",
+                           "--vary", "randomize.obs_noise_scale=0,2", "--out", str(tmp_path)])
+    evals = [tmp_path / "evals" / f"zero_(task)_f0_none_p0_v{i}" for i in (0, 1)]
+    cfg = [yaml.safe_load(open(e / "eval.yaml"))["config"]["randomize"] for e in evals]
+    assert [c["name"] for c in cfg] == ["sensors", "sensors"] and [c["obs_noise_scale"] for c in cfg] == [0, 2]
+    base = [pd.read_parquet(e / "rollouts.parquet").filter(like="base_").to_numpy() for e in evals]
+    assert np.abs(base[0] - base[1]).max() > 1e-3
+    s = res["summary"]
+    k, n = (s["episodes"] - s["falls"]).iloc[0], s["episodes"].iloc[0]
+    lo = beta.ppf(0.025, k, n - k + 1) if k > 0 else 0.0  # Clopper-Pearson, from the beta quantiles
+    hi = beta.ppf(0.975, k + 1, n - k) if k < n else 1.0
+    assert s["survival_lo"].iloc[0] == pytest.approx(lo) and s["survival_hi"].iloc[0] == pytest.approx(hi)
+    assert hi - lo > 0.5  # one episode says little
+
+
 # --- policy steps (analysis/policy_steps.py) --------------------------------------------------
 @pytest.fixture(scope="module")
 def saved_every_iteration(tmp_path_factory):

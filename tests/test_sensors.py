@@ -91,22 +91,23 @@ def test_the_noise_scale_multiplies_every_std_and_zero_is_the_truth():
     assert off.sensors is None and not off.loop.est.on
 
 
-def test_a_late_observation_is_the_one_of_steps_before_with_current_command_and_phase():
-    """``obs_delay=2``: the policy's state part is the truth of two steps before (no noise
-    here), its commanded speed and phase clock now; a new episode starts from its first."""
-    late, now = _env(["randomize.obs_delay=2"], n=2), _env([], n=2)
-    zero = np.zeros((2, 10))
-    seen, truth = [late.observation_array()], [now.observation_array()]
-    np.testing.assert_array_equal(seen[0], truth[0])
-    for _ in range(4):
-        seen.append(late.step_numpy(zero)[0])
-        truth.append(now.step_numpy(zero)[0])
-    for k in (1, 2):  # the first episode's history is its first observation
-        np.testing.assert_array_equal(seen[k][:, QUAT:PHASE], truth[0][:, QUAT:PHASE])
-    np.testing.assert_array_equal(seen[4][:, QUAT:PHASE], truth[2][:, QUAT:PHASE])
-    np.testing.assert_array_equal(seen[4][:, PHASE:], truth[4][:, PHASE:])
-    np.testing.assert_array_equal(seen[4][:, CMD], truth[4][:, CMD])
-    assert np.abs(seen[4][:, QUAT:PHASE] - truth[4][:, QUAT:PHASE]).max() > 1e-4
+def test_a_late_observation_is_of_the_state_ticks_before_with_current_command_and_phase():
+    """``obs_delay=20``: the policy sees the state 20 ticks (10 ms) before the step's end, with
+    the commanded speed and phase clock of now; a new episode first sees its initial state."""
+    from tsloco.env.observation import observe
+
+    late, now = _env(["randomize.obs_delay=20"], n=2), _env([], n=2)
+    np.testing.assert_array_equal(late.observation_array(), now.observation_array())
+    logs = late.loop.run(np.zeros((2, 10)), 50, log=True)
+    obs = late._observe()
+    twin = _loop_at(late, [(logs["qpos"][e, 30], logs["qvel"][e, 30]) for e in range(2)])
+    np.testing.assert_allclose(obs, observe(twin), rtol=0, atol=1e-12)
+    assert np.abs(obs[:, QUAT:PHASE] - observe(late.loop)[:, QUAT:PHASE]).max() > 1e-4
+    np.testing.assert_array_equal(obs[:, PHASE:], observe(late.loop)[:, PHASE:])
+    np.testing.assert_array_equal(obs[:, CMD], late.loop.speed)
+    ranged = _env(["randomize.obs_delay=[0,20]"], n=8)
+    assert ranged.loop.est.late.min() >= 0 and ranged.loop.est.late.max() <= 20
+    assert len(set(ranged.loop.est.late)) > 1
 
 
 @pytest.mark.parametrize("override, message", [
@@ -114,7 +115,8 @@ def test_a_late_observation_is_the_one_of_steps_before_with_current_command_and_
      "unknown randomize.obs_noise group 'magnetometer'; valid: base_orient, base_angvel"),
     ("randomize.obs_noise.motor_pos=-0.01", "randomize.obs_noise.motor_pos must be a std >= 0 (rad), got -0.01"),
     ("randomize.obs_delay=-1", "randomize.obs_delay must be [low, high] with 0 <= low <= high, got [-1, -1]"),
-    ("randomize.obs_delay=[0,1.5]", "randomize.obs_delay must be whole policy steps, got [0, 1.5]"),
+    ("randomize.obs_delay=[0,1.5]", "randomize.obs_delay must be whole ticks, got [0, 1.5]"),
+    ("randomize.obs_delay=[0,60]", "randomize.obs_delay must be at most 50 ticks (one policy step), got [0, 60]"),
     ("randomize.obs_noise_scale=-2", "randomize.obs_noise_scale must be a number >= 0, got -2"),
 ])
 def test_bad_sensor_values_are_refused_before_any_run_directory(tmp_path, monkeypatch, override, message):

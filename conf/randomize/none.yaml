@@ -18,4 +18,4 @@ obs_noise:                   # sensor noise, std per group, drawn every policy s
   passive_pos: 0.0           # rad, shin and tarsus
   passive_vel: 0.0           # rad/s
 obs_noise_scale: 1.0         # multiplies every obs_noise std
-obs_delay: null              # [low, high] policy steps (25 ms) the observation is late, drawn per episode; null = none
+obs_delay: null              # [low, high] 2 kHz ticks (at most 50) the observation is late, per episode; null = none

@@ -17,4 +17,4 @@ obs_noise:                   # std, held over a policy step: legged_gym's per-st
   passive_pos: 0.006         # rad
   passive_vel: 0.9           # rad/s
 obs_noise_scale: 1.0         # the sweep: analysis/robustness.py --vary randomize.obs_noise_scale=0,1,2,4
-obs_delay: [0, 1]            # policy steps the observation is late, per episode: 0 or 25 ms (sim-to-real: tens of ms)
+obs_delay: [0, 20]           # 2 kHz ticks the observation is late, per episode: 0-10 ms (with the actuator's 0-6 ms)

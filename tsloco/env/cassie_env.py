@@ -151,15 +151,11 @@ class CassieVecEnv(VecEnv):
             from tsloco.env.randomize import EpisodeDynamics
 
             self.dynamics = EpisodeDynamics(randomize, self.loop, seed)
-        self.sensors = self.obs_delay = None  # randomize.obs_noise / obs_delay: tsloco.env.sensors
-        if randomize is not None and randomize.sensor_noise:  # after the dynamics: they may own the models
-            from tsloco.env.sensors import SensorNoise
+        self.sensors = None  # randomize.obs_noise / obs_delay: tsloco.env.sensors.Sensors
+        if randomize is not None and (randomize.sensor_noise or randomize.obs_delay is not None):
+            from tsloco.env.sensors import Sensors  # after the dynamics: they may own the models
 
-            self.sensors = SensorNoise(randomize.noise_stds, self.loop, seed)
-        if randomize is not None and randomize.obs_delay is not None:
-            from tsloco.env.sensors import ObsDelay
-
-            self.obs_delay = ObsDelay(randomize.obs_delay, self.num_envs, seed)
+            self.sensors = Sensors(randomize.noise_stds, randomize.obs_delay, self.loop, seed)
         ensure_compiled(self.loop, self.init)  # a checkout's first run: say what compiles, and show it
         self._reset_envs(np.arange(self.num_envs))
         self._obs = self._observe()
@@ -183,8 +179,8 @@ class CassieVecEnv(VecEnv):
         self.loop.restart(envs, sp, ph)
         if self.pushes is not None:
             self.pushes.draw(envs)
-        if self.obs_delay is not None:
-            self.obs_delay.restart(envs)
+        if self.sensors is not None:
+            self.sensors.restart(envs)
         self.episode_length_buf[torch.as_tensor(envs)] = 0
         self.prev_action[envs] = 0.0
 
@@ -198,13 +194,12 @@ class CassieVecEnv(VecEnv):
         return self._obs.copy()
 
     def _observe(self) -> np.ndarray:
-        """The policy's observation now: of the true state, or (``randomize.obs_noise``) of the
-        estimate, this step's error drawn first and held for the controller's ticks;
-        (``obs_delay``) late."""
+        """The policy's observation now: of the true state, or (``randomize.obs_noise``,
+        ``obs_delay``) of the estimate, this step's error drawn first and held for the
+        controller's ticks, of the state some ticks late."""
         if self.sensors is not None:
-            self.sensors.draw()
-        obs = observe(self.loop, estimated=self.sensors is not None)
-        return obs if self.obs_delay is None else self.obs_delay.apply(obs)
+            self.sensors.read()
+        return observe(self.loop, estimated=self.sensors is not None)
 
     def tilt_deg(self) -> np.ndarray:
         """Angle (deg) between each pelvis's z axis and the world's: cos = 1 − 2(x² + y²)."""

@@ -106,7 +106,7 @@ class RandomizeConfig:
     delay_ticks: tuple | None = None  # actuator delay (2 kHz ticks); None = sim.actuator's
     obs_noise: dict | None = None  # sensor noise: std per NOISE_GROUPS group; None or 0 = perfect sensors
     obs_noise_scale: float = 1.0  # multiplies every obs_noise std (the sweep's 0, 1, 2, 4x)
-    obs_delay: tuple | None = None  # [low, high] policy steps the observation is late, per episode; None = 0
+    obs_delay: tuple | None = None  # [low, high] 2 kHz ticks the observation is late, per episode; None = 0
 
     def __post_init__(self):
         if self.name not in RANDOMIZE:
@@ -133,7 +133,12 @@ class RandomizeConfig:
         self.noise_stds = _noise(self.obs_noise, self.obs_noise_scale)
         if isinstance(self.obs_delay, (int, float)) and not isinstance(self.obs_delay, bool):
             self.obs_delay = (self.obs_delay, self.obs_delay)  # one value: every episode's
-        self.obs_delay = _range("obs_delay", self.obs_delay, 0.0, integer="policy steps")
+        self.obs_delay = _range("obs_delay", self.obs_delay, 0.0, integer="ticks")
+        from tsloco.env.cassie_env import TICKS
+
+        if self.obs_delay is not None and self.obs_delay[1] > TICKS:
+            raise ValueError(f"randomize.obs_delay must be at most {TICKS} ticks (one policy step), "
+                             f"got {list(self.obs_delay)}")
         if self.obs_delay == (0, 0):
             self.obs_delay = None
         if self.mass_scale is None or self.damping_scale is None:

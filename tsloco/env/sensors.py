@@ -23,10 +23,11 @@ The error is **held for the policy step** (50 ticks), not drawn per tick:
 The feet positions in the observation are the forward kinematics of the estimate, as on
 the robot.
 
-``obs_delay`` ([low, high] policy steps, one draw per episode from another stream): the
-policy sees the estimated state that many steps late; the commanded speed and the phase
-clock are the policy's own and current. The controller reads the current estimate: its
-latency is the actuator's (``sim.actuator.delay_ticks``, ``randomize.delay_ticks``).
+``obs_delay`` ([low, high] 2 kHz ticks, at most a policy step's 50; one draw per episode
+from another stream): the policy sees the estimate of the state that many ticks before the
+step's end; the commanded speed and the phase clock are the policy's own and current. The
+controller reads the current estimate: its latency is the actuator's
+(``sim.actuator.delay_ticks``, ``randomize.delay_ticks``).
 
 Rewards, terminations and logs read the true state.
 """
@@ -35,7 +36,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from tsloco.env.observation import CMD, OBS_DIM, PHASE
 from tsloco.env.randomize import NOISE_GROUPS
 
 # the columns of one simulation's draw, in NOISE_GROUPS order
@@ -52,21 +52,40 @@ def rotvec_quats(v: np.ndarray) -> np.ndarray:
     return q
 
 
-class SensorNoise:
-    """The estimator error of every simulation of ``loop``, drawn every policy step
-    (:meth:`draw`) with the stds ``stds`` ({group: σ}) from the stream of ``seed``."""
+class Sensors:
+    """What the policy and the controller of ``loop`` read: the estimator error of every
+    simulation, drawn every policy step (:meth:`read`) with the stds ``stds`` ({group: σ}),
+    and the observation's latency in ticks, drawn per episode uniform in ``late`` ([low, high]
+    or None), each from its own stream of ``seed`` (the episodes' draws are unchanged)."""
 
-    def __init__(self, stds: dict[str, float], loop, seed: int):
+    def __init__(self, stds: dict[str, float], late: tuple[int, int] | None, loop, seed: int):
         self.loop, self.est = loop, loop.use_estimate()
-        self.rng = np.random.default_rng([int(seed), 0x5E45])  # its own stream: the episodes' draws are unchanged
+        self.rng = np.random.default_rng([int(seed), 0x5E45])
+        self.late_rng = np.random.default_rng([int(seed), 0xDE1A])
+        self.late = late
         self.stds = {g: float(stds.get(g, 0.0)) for g in NOISE_GROUPS}
+        self.noise = any(v > 0 for v in self.stds.values())
         self.std = np.concatenate([np.full(WIDTHS[g], self.stds[g]) for g in NOISE_GROUPS])
         ends = np.cumsum([0] + [WIDTHS[g] for g in NOISE_GROUPS])
         self.cols = {g: slice(int(ends[i]), int(ends[i + 1])) for i, g in enumerate(NOISE_GROUPS)}
 
-    def draw(self) -> None:
-        """A new error for every simulation, written into the controller's ``mjData`` with the
-        estimate of the current state (:meth:`~tsloco.sim.batch.BatchLoop.write_estimates`)."""
+    def restart(self, envs) -> None:
+        """New episodes in the simulations ``envs`` (their initial state written): a latency
+        each; until a step has run, what they observe is their initial state."""
+        envs = np.asarray(envs, np.int64)
+        if self.late is not None:
+            self.est.late[envs] = self.late_rng.integers(self.late[0], self.late[1] + 1, envs.size)
+        for e in envs:
+            self.est.seen_q[e], self.est.seen_v[e] = self.loop.datas[e].qpos, self.loop.datas[e].qvel
+
+    def read(self) -> None:
+        """A new error for every simulation (with noise), and the estimate the observation reads
+        written into the controller's ``mjData`` (:meth:`~tsloco.sim.batch.BatchLoop.write_estimates`)."""
+        if self.noise:
+            self._draw()
+        self.loop.write_estimates()
+
+    def _draw(self) -> None:
         loop, est, c = self.loop, self.est, self.cols
         z = self.rng.standard_normal((loop.n, self.std.size)) * self.std
         idx = loop.idx
@@ -77,37 +96,3 @@ class SensorNoise:
         est.dv[:, idx.motor_dof] = z[:, c["motor_vel"]]
         est.dv[:, idx.passive_dof] = z[:, c["passive_vel"]]
         est.rot[:] = rotvec_quats(z[:, c["base_orient"]])
-        loop.write_estimates()
-
-
-class ObsDelay:
-    """The policy's observation ``d`` policy steps late, ``d`` drawn per episode uniform in
-    ``steps`` ([low, high]) from the stream of ``seed``; ``v_cmd`` and the phase are current."""
-
-    def __init__(self, steps: tuple[int, int], n: int, seed: int):
-        self.lo, self.hi = (int(v) for v in steps)
-        self.rng = np.random.default_rng([int(seed), 0xDE1A])
-        self.history = np.zeros((n, self.hi + 1, OBS_DIM))
-        self.steps = np.zeros(n, np.int64)  # each simulation's delay this episode
-        self.fresh = np.ones(n, bool)  # an episode just began: its history is its first observation
-        self.t = 0
-
-    def restart(self, envs) -> None:
-        """New episodes in the simulations ``envs``: a new delay each."""
-        envs = np.asarray(envs, np.int64)
-        self.steps[envs] = self.rng.integers(self.lo, self.hi + 1, envs.size)
-        self.fresh[envs] = True
-
-    def apply(self, obs: np.ndarray) -> np.ndarray:
-        """The observations the policy sees, given this step's ``obs`` (N, OBS_DIM)."""
-        h = self.history.shape[1]
-        slot = self.t % h
-        self.t += 1
-        self.history[:, slot] = obs
-        if self.fresh.any():
-            self.history[self.fresh] = obs[self.fresh][:, None]
-            self.fresh[:] = False
-        out = self.history[np.arange(obs.shape[0]), (slot - self.steps) % h]
-        out[:, CMD] = obs[:, CMD]
-        out[:, PHASE:PHASE + 2] = obs[:, PHASE:PHASE + 2]
-        return out

@@ -183,6 +183,9 @@ def _run_sim(e, n_ticks, sims, est, cmd, table, speeds, dt, gains, actuators, de
     applied = np.empty(10)
     work = controller_work(layout)  # everything the controller writes: no allocation per tick
     for t in range(n_ticks):
+        if est.on and t == n_ticks - est.late[e]:  # what the late observation will read
+            est.seen_q[e] = qpos
+            est.seen_v[e] = qvel
         mj_step1(m_ptr, d_ptr)
         if sims.own_ctrl:  # the estimated state into the nominal model: kinematics, CoMs, mass matrix
             if est.on:  # with the estimator's error of this policy step (sensor noise)
@@ -273,13 +276,16 @@ RUN = {"task": _run_task, "joint": _run_joint, "task_ik": _run_task_ik}
 
 @njit(nogil=True)
 def _write_estimates(lo, hi, sims, est):
-    """Simulations lo … hi − 1: the estimate of their current state into the controller's
-    ``mjData`` and its kinematics (what the next step's first tick computes)."""
+    """Simulations lo … hi − 1: the estimate of their current state (``est.late``: of the state
+    kept that many ticks before the step's end) into the controller's ``mjData`` and its
+    kinematics, for the observation (every tick rewrites it from the current state)."""
     nq, nv = sims.dims[NQ], sims.dims[NV]
     for e in range(lo, hi):
         f, fc = sims.fields[e], sims.ctrl_fields[e]
-        estimate_into(numba.carray(as_ptr(fc[QPOS]), (nq,)), numba.carray(as_ptr(fc[QVEL]), (nv,)),
-                      numba.carray(as_ptr(f[QPOS]), (nq,)), numba.carray(as_ptr(f[QVEL]), (nv,)),
+        qpos, qvel = numba.carray(as_ptr(f[QPOS]), (nq,)), numba.carray(as_ptr(f[QVEL]), (nv,))
+        if est.late[e] > 0:
+            qpos, qvel = est.seen_q[e], est.seen_v[e]
+        estimate_into(numba.carray(as_ptr(fc[QPOS]), (nq,)), numba.carray(as_ptr(fc[QVEL]), (nv,)), qpos, qvel,
                       est.dq[e], est.dv[e], est.rot[e])
         mj_kinematics(sims.model, sims.ctrl_data[e])
 
@@ -361,7 +367,8 @@ class BatchLoop:
         self.sims = SimPointers.of(self.m, self.datas, self.models, self.ctrl_datas)
 
     def use_estimate(self) -> Estimate:
-        """Let the controller read an estimate of the state (sensor noise, :mod:`tsloco.sim.estimate`):
+        """Let the controller and the observation read an estimate of the state (sensor noise and
+        latency, :mod:`tsloco.sim.estimate`):
         it gets its own ``mjData`` of the nominal model (as with :meth:`own_models`); returns
         :attr:`est`, whose arrays the caller fills every policy step."""
         if self.ctrl_datas is None:

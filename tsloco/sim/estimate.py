@@ -13,7 +13,8 @@ over its 50 ticks:
 Every tick the compiled loop writes the estimate into the controller's own ``mjData``
 (:attr:`tsloco.sim.batch.SimPointers.ctrl_data`, of the nominal model) and computes its
 kinematics, centres of mass and mass matrix from it; the policy's observation is read from
-the same ``mjData`` (:meth:`tsloco.sim.batch.BatchLoop.write_estimates` at the end of a step). A zero error and
+the same ``mjData`` (:meth:`tsloco.sim.batch.BatchLoop.write_estimates` at the end of a step),
+with ``randomize.obs_delay`` of the state some ticks before the step's end. A zero error and
 ``rot = (1, 0, 0, 0)`` give the true state bit for bit.
 """
 
@@ -27,19 +28,26 @@ from tsloco.jit import njit
 
 
 class Estimate(NamedTuple):
-    """The estimator's error per simulation, held over a policy step (module docstring).
-    ``on``: whether the loop reads it (then the controller has its own ``mjData``)."""
+    """The estimator's error per simulation, held over a policy step (module docstring), and
+    the observation's latency: ``late`` (N,) ticks before a step's end the loop keeps the true
+    state in ``seen_q``, ``seen_v`` (N, nq), (N, nv), which the observation then reads (0: the
+    state at the step's end). ``on``: whether the loop reads any of it (then the controller
+    has its own ``mjData``)."""
 
     on: bool
     dq: np.ndarray
     dv: np.ndarray
     rot: np.ndarray
+    late: np.ndarray
+    seen_q: np.ndarray
+    seen_v: np.ndarray
 
     @classmethod
     def zeros(cls, n: int, nq: int, nv: int, on: bool = False) -> "Estimate":
         rot = np.zeros((n, 4))
         rot[:, 0] = 1.0
-        return cls(on, np.zeros((n, nq)), np.zeros((n, nv)), rot)
+        return cls(on, np.zeros((n, nq)), np.zeros((n, nv)), rot, np.zeros(n, np.int64), np.zeros((n, nq)),
+                   np.zeros((n, nv)))
 
 
 @njit(inline="always")

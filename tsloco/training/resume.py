@@ -27,11 +27,14 @@ from omegaconf import DictConfig, ListConfig, OmegaConf
 
 from tsloco.config import EXPERIMENT_KEYS, LEGACY_DEFAULTS, ConfigError, env_config, plain
 from tsloco.config import leaves as config_leaves
+from tsloco.env.randomize import NOISE_GROUPS
 from tsloco.env.rewards import SCALES, TERMS
 
 RANDOMIZE_KEYS = tuple(f"randomize.{k}" for k in ("name", "push_force_max", "push_duration", "push_time",
                                                    "push_interval",
-                                                   "mass_scale", "damping_scale", "floor_friction", "delay_ticks"))
+                                                   "mass_scale", "damping_scale", "floor_friction", "delay_ticks",
+                                                   *(f"obs_noise.{g}" for g in NOISE_GROUPS), "obs_noise_scale",
+                                                   "obs_delay"))
 MIRROR_KEYS = ("ppo.mirror_loss_coeff", "ppo.mirror_augment")  # the left-right mirror (env/mirror.py)
 # the reward table's weights and scales (env/rewards.py), e.g. a heavier speed term for a fine-tune
 REWARD_KEYS = (*(f"reward.weights.{t}" for t in TERMS), *(f"reward.scales.{s}" for s in SCALES))
@@ -131,6 +134,8 @@ def applied_value(cfg: DictConfig, key: str):
     if group == "randomize":  # runs saved before the group: randomize=none
         from tsloco.env.randomize import RandomizeConfig
 
+        if name.startswith("obs_noise."):  # runs saved before sensor noise: perfect sensors
+            return 0.0
         value = getattr(RandomizeConfig(), name, None)
         return list(value) if isinstance(value, tuple) else value
     return None
