@@ -80,13 +80,13 @@ def test_the_noise_is_seeded_and_its_own_stream():
     np.testing.assert_array_equal(oa, ob)
     assert np.abs(oa - oc).max() > 1e-3
     stds = a.sensors.stds
-    assert stds["motor_vel"] == 0.9 and set(stds) == {"base_orient", "base_angvel", "base_linvel", "motor_pos",
+    assert stds["motor_vel"] == 0.45 and set(stds) == {"base_orient", "base_angvel", "base_linvel", "motor_pos",
                                                       "motor_vel", "passive_pos", "passive_vel"}
 
 
 def test_the_noise_scale_multiplies_every_std_and_zero_is_the_truth():
     env = _env(NOISE + ["randomize.obs_noise_scale=2"])
-    assert env.sensors.stds["base_angvel"] == pytest.approx(0.2)
+    assert env.sensors.stds["base_angvel"] == pytest.approx(0.1)
     off = _env(NOISE + ["randomize.obs_noise_scale=0"])
     assert off.sensors is None and not off.loop.est.on
 
