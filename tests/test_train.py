@@ -414,3 +414,8 @@ def test_fork_continues_a_run_in_a_new_directory_and_leaves_it_untouched(tmp_pat
     assert r.returncode != 0 and "shipped policy (read-only)" in r.stderr and "fork=" in r.stderr
     r = _train([f"fork={tmp_path / 'x'}", "train.iterations=1"], tmp_path, check=False)
     assert r.returncode != 0 and "give resume=" in r.stderr
+    # a fine-tune's second seed: the same fork with seed=1 draws other episodes, and says so
+    _train([f"resume={run}", f"fork={tmp_path / 's1'}", "train.iterations=1", "randomize=push", "seed=1"], tmp_path)
+    man = json.load(open(tmp_path / "s1" / "manifest.json"))
+    assert man["seed"] == 1 and man["resumes"][-1]["changed"]["seed"] == [0, 1]
+    assert _rows(tmp_path / "s1")[-1]["mean_step_reward"] != _rows(fork)[2]["mean_step_reward"]

@@ -8,7 +8,8 @@ training, three curriculum keys (``env.init_joint_vel``, ``env.max_tilt_deg``,
 ``ppo.mirror_augment``), the clock action (``action.clock``: null → a number widens the
 policy by one output, :func:`tsloco.training.policy.widen_actions`), ``randomize.*`` and
 the reward table's ``reward.weights.*`` and ``reward.scales.*`` (a fine-tune that pays
-more for one term; the return's scale changes with them, the critic re-learns it).
+more for one term; the return's scale changes with them, the critic re-learns it), and
+``seed`` (a fork's second seed of a fine-tune: its environment and PyTorch streams).
 Any other override is accepted only where it asks for the value
 the run already has (so the run's own command line with ``resume=RUN`` appended works,
 ``+experiment=<arm>`` and group choices included); a real change is refused, naming each
@@ -43,11 +44,11 @@ RESUME_KEYS = ("train.iterations", "train.save_every_min", "train.save_interval"
                "env.workers", "ppo.learning_rate", "ppo.schedule", "ppo.learning_rate_steps", "env.init_joint_vel",
                "env.max_tilt_deg", "gains.xd_ref_swing", "action.clock", *MIRROR_KEYS,
                *RANDOMIZE_KEYS, *REWARD_KEYS,
-               "log.rerun_rollout_every", "log.rerun_rollout_speed", "log.rerun_hz")
+               "log.rerun_rollout_every", "log.rerun_rollout_speed", "log.rerun_hz", "seed")
 # changes to the learning itself (a step-size schedule, a curriculum, randomization): recorded
 RECIPE_KEYS = ("ppo.learning_rate", "ppo.schedule", "ppo.learning_rate_steps", "env.init_joint_vel",
                "env.max_tilt_deg", "gains.xd_ref_swing", "action.clock", *MIRROR_KEYS,
-               *RANDOMIZE_KEYS, *REWARD_KEYS)
+               *RANDOMIZE_KEYS, *REWARD_KEYS, "seed")
 
 
 def override_keys(overrides) -> list[str]:
