@@ -67,9 +67,10 @@ def parse_args(argv=None):
     p.add_argument("--seconds", type=float, default=5.0, help="episode length, s (default 5)")
     p.add_argument("--tol", type=float, default=0.15, help="recovered: |v - cmd| within this, m/s (default 0.15)")
     p.add_argument("--vary", default=None, metavar="KEY=V1,V2,...",
-                   help="repeat the sweep for each value of one tsloco.eval setting (e.g. sim.actuator.delay_ticks=0,6,12)")
+                   help="repeat the sweep for each value of one tsloco.eval setting (e.g. sim.actuator.delay_ticks=0,6,12, "
+                        "randomize.obs_noise_scale=0,1,2,4)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", dest="fixed",
-                   help="an evaluation setting for every episode (sim.*, randomize..., as --vary's keys); repeatable")
+                   help="an evaluation setting for every episode, of --vary's keys (e.g. randomize=sensors); repeatable")
     p.add_argument("--seed", type=int, default=0, help="initial-state seed, as tsloco.eval's")
     p.add_argument("--workers", type=int, default=1, help="threads stepping the simulations")
     p.add_argument("--out", default=None, help="output folder (default outputs/figures/robustness)")

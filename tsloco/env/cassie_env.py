@@ -35,14 +35,14 @@ from tsloco.defaults import conf_values
 from tsloco.sim import tick_sums
 from tsloco.env.init_state import INIT_JOINT_VEL, InitialStates
 from tsloco.env.rewards import TERMS, RewardConfig, reward_terms, total_reward
-from tsloco.sim.batch import ACTIONS, BatchLoop
+from tsloco.sim.batch import ACTIONS, TICKS, BatchLoop
 from tsloco.env.warmup import ensure_compiled
 from tsloco.env.observation import OBS_DIM, OBS_LAYOUT, base_pose, observe
 from tsloco.robot.model import SimVariant
 from tsloco.references.table import RefTable
 from tsloco.robot.state import check_frame, pelvis_tilt_deg
 
-ACT_DIM, TICKS = 10, 50
+ACT_DIM = 10
 TICK_DT = 0.0005  # s: the MJCF's timestep (2 kHz); a policy step is TICKS ticks (40 Hz)
 
 

@@ -41,6 +41,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from tsloco.robot.state import heading_rotation
+from tsloco.sim.batch import TICKS
 
 PELVIS = "cassie-pelvis"
 RANDOMIZE = ("none", "push", "dynamics", "dynamics_push", "sensors", "robust")
@@ -134,8 +135,6 @@ class RandomizeConfig:
         if isinstance(self.obs_delay, (int, float)) and not isinstance(self.obs_delay, bool):
             self.obs_delay = (self.obs_delay, self.obs_delay)  # one value: every episode's
         self.obs_delay = _range("obs_delay", self.obs_delay, 0.0, integer="ticks")
-        from tsloco.env.cassie_env import TICKS
-
         if self.obs_delay is not None and self.obs_delay[1] > TICKS:
             raise ValueError(f"randomize.obs_delay must be at most {TICKS} ticks (one policy step), "
                              f"got {list(self.obs_delay)}")

@@ -48,6 +48,7 @@ from tsloco.sim.actuator import ActuatorArrays, ActuatorConfig, actuate_into
 from tsloco.sim.estimate import Estimate, estimate_into
 from tsloco.sim.tick_sums import N_FEATURES, TickSumOptions, accumulate_features, add_grf
 
+TICKS = 50  # controller ticks per policy step (paper: 2 kHz under a 40 Hz policy)
 ACTIONS = ("task", "joint", "task_ik")  # laws.MODES: the paper's two, and task residuals through IK
 FOOT_ACTIONS = ("task", "task_ik")  # action spaces whose residuals are foot positions (+ yaw, foot)
 
@@ -443,7 +444,7 @@ class BatchLoop:
                         np.zeros((n, T, m.nq)), np.zeros((n, T, m.nv)), np.zeros((n, T, 6)),
                         np.zeros((n, T, self.reference.table.shape[2])))
 
-    def run(self, residual: np.ndarray | None = None, n_ticks: int = 50, log: bool = False,
+    def run(self, residual: np.ndarray | None = None, n_ticks: int = TICKS, log: bool = False,
             swing_height: float = 0.15, swing_vel_weight: bool = False):
         """Advance all live simulations ``n_ticks`` with the residual held.
 
