@@ -511,6 +511,26 @@ def test_robustness_sensor_noise_sweep_and_survival_intervals(tmp_path):
     assert hi - lo > 0.5  # one episode says little
 
 
+def test_robust_compare_pools_the_push_sweep_and_the_axes(tmp_path):
+    """One command: the push sweep and an axis, their directions pooled per magnitude with
+    exact binomial intervals, and the figure."""
+    from analysis import robust_compare
+
+    res = robust_compare.main(["--policy", "zero", "--speeds", "0.5", "--forces", "0,300", "--phases", "0",
+                               "--axes", "delay", "--axis-force", "300", "--seconds", "1.7", "--out", str(tmp_path)])
+    t = res["table"]
+    for f in ("compare.csv", "compare.png", "pushes/robustness.png", "axes/delay/summary.csv"):
+        assert (tmp_path / f).is_file(), f
+    push = t[t["axis"] == "push"].set_index("force_N")
+    assert push.loc[0.0, "episodes"] == 1 and push.loc[300.0, "episodes"] == 4  # 4 directions pooled
+    delay = t[t["axis"] == "delay"]
+    assert list(delay["value"].astype(str).unique()) == ["0", "6", "12"]
+    assert set(delay["episodes"]) == {1, 2}  # unpushed, and left + right
+    assert (t["survival_lo"] <= t["survival"]).all() and (t["survival"] <= t["survival_hi"]).all()
+    eps = pd.read_csv(tmp_path / "pushes" / "episodes.csv")
+    assert push.loc[300.0, "falls"] == eps[eps["force_N"] == 300]["fell"].sum()
+
+
 # --- policy steps (analysis/policy_steps.py) --------------------------------------------------
 @pytest.fixture(scope="module")
 def saved_every_iteration(tmp_path_factory):
