@@ -243,12 +243,16 @@ def task_torque_into(q, qd, ref, residual, data, lay, gains, work):
 
 
 @njit
-def joint_torque_into(q, qd, ref, residual, gains, work):
-    """``JOINT`` of :func:`controller_torque_into`: τ = K_P (q_ref + residual − q) − K_D q̇."""
+def joint_torque_into(q, qd, ref, residual, data, lay, gains, work):
+    """``JOINT`` of :func:`controller_torque_into`: τ = K_P (q_ref + residual − q) − K_D q̇
+    (``data`` and ``lay`` unused: the laws share one signature)."""
     q_ref = ref[Q_MOTOR]
     for i in range(10):
         work.q_tgt[i] = q_ref[i] + residual[i]
     joint_pd_torque_into(work.tau, q, qd, work.q_tgt, gains.kp_joint, gains.kd_joint)
+
+
+LAWS = {JOINT: joint_torque_into, TASK: task_torque_into, TASK_IK: task_ik_torque_into}  # mode -> law
 
 
 def controller_torque_into(mode, q, qd, ref, residual, data, lay, gains, work):
@@ -262,16 +266,11 @@ def controller_torque_into(mode, q, qd, ref, residual, data, lay, gains, work):
     (:mod:`tsloco.references.table` channels); ``residual``: the policy's (10,) in the
     action order of conventions.md; ``data``/``lay``: :class:`~tsloco.dynamics.mujoco_compiled.MjArrays`
     and :class:`~tsloco.dynamics.mujoco_compiled.LegLayout`; ``gains``: :class:`ControlGains`.
-    A Python function: the choice is made here, so that only the law a caller uses is
-    compiled; the 2 kHz loop (:mod:`tsloco.sim.batch`) calls :func:`controller_law`, which
-    makes the same choice when it compiles.
+    A Python function: the law is looked up in :data:`LAWS` here, so that only the law a
+    caller uses is compiled; the 2 kHz loop (:mod:`tsloco.sim.batch`) calls
+    :func:`controller_law`, which looks it up in the same table when it compiles.
     """
-    if mode == TASK:
-        task_torque_into(q, qd, ref, residual, data, lay, gains, work)
-    elif mode == TASK_IK:
-        task_ik_torque_into(q, qd, ref, residual, data, lay, gains, work)
-    else:
-        joint_torque_into(q, qd, ref, residual, gains, work)
+    LAWS[mode](q, qd, ref, residual, data, lay, gains, work)
 
 
 def controller_law(mode, q, qd, ref, residual, data, lay, gains, work):
@@ -286,14 +285,9 @@ def controller_law(mode, q, qd, ref, residual, data, lay, gains, work):
 def _controller_law(mode, q, qd, ref, residual, data, lay, gains, work):
     if not isinstance(mode, types.IntegerLiteral):
         return lambda mode, q, qd, ref, residual, data, lay, gains, work: literally(mode)
-    if mode.literal_value == TASK:
-        return lambda mode, q, qd, ref, residual, data, lay, gains, work: task_torque_into(
-            q, qd, ref, residual, data, lay, gains, work)
-    if mode.literal_value == TASK_IK:
-        return lambda mode, q, qd, ref, residual, data, lay, gains, work: task_ik_torque_into(
-            q, qd, ref, residual, data, lay, gains, work)
-    return lambda mode, q, qd, ref, residual, data, lay, gains, work: joint_torque_into(
-        q, qd, ref, residual, gains, work)
+    law = LAWS[mode.literal_value]
+    return lambda mode, q, qd, ref, residual, data, lay, gains, work: law(q, qd, ref, residual, data, lay, gains,
+                                                                         work)
 
 
 def controller_torque(mode, q, qd, ref, residual, data, lay, gains):
