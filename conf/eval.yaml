@@ -29,6 +29,7 @@ log:
   rerun: true       # write rollout.rrd
   rerun_hz: 200     # 3D frames per second in rollout.rrd (2000 = every 2 kHz tick)
   rerun_layout: plots  # each episode's tab: plots (the 3D scene beside its time series) | 3d (the scene alone)
+  rerun_open: start    # the viewer plays from the start | end: opens on the last frame (an episode cut mid-push, for a picture)
   progress: true    # tqdm bar over the policy steps
 
 hydra:

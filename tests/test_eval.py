@@ -173,7 +173,9 @@ def test_missing_or_invalid_checkpoints_give_clear_errors(tmp_path, joint_run):
     for args, message in ((["policy=zero", "seconds=abc"], "seconds must be a number, got 'abc'"),
                           (["policy=zero", "episodes=1.5"], "episodes must be an integer, got 1.5"),
                           (["policy=zero", "log.rerun_layout=wide"],
-                           "log.rerun_layout must be one of plots, 3d, got 'wide'")):
+                           "log.rerun_layout must be one of plots, 3d, got 'wide'"),
+                          (["policy=zero", "log.rerun_open=middle"],
+                           "log.rerun_open must be one of start, end, got 'middle'")):
         with pytest.raises(SystemExit, match=re.escape(message)):
             rewrite_argv(args)
     assert rewrite_argv(["policy=zero", "--cfg", "job"])[0].startswith("hydra.run.dir=")  # before the flags

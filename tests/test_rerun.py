@@ -222,3 +222,10 @@ def test_the_3d_eye_follows_the_pelvis_and_the_3d_layout_shows_the_scene_alone(z
                         overrides=[f"reference={REF}", "log.rerun_hz=40", "log.rerun_layout=3d"])
     bp = read_blueprint(os.path.join(out3d, "rollout.rrd"))
     assert [v[0] for v in bp["views"]] == ["3D", "3D"] and len(bp["tabs"]) == 2
+    assert not _blueprint_values(os.path.join(out3d, "rollout.rrd"), "TimePanelBlueprint:play_state")  # plays
+    _, end = run_eval(policy="zero", speeds=[0.5], seconds=0.25, out_dir=str(tmp_path / "evend"),
+                      overrides=[f"reference={REF}", "log.rerun_hz=40", "log.rerun_open=end"])
+    import rerun.blueprint as rrb
+
+    following = [rrb.components.PlayState.Following.value]  # the viewer on the last frame
+    assert _blueprint_values(os.path.join(end, "rollout.rrd"), "TimePanelBlueprint:play_state") == following

@@ -155,6 +155,7 @@ def log_episode(rec: rr.RecordingStream, m, ep, prefix: str, hz: float = 200.0, 
 
 
 LAYOUTS = ("plots", "3d")  # the 3D scene beside its main time series | the 3D scene alone
+OPEN_AT = ("start", "end")  # where the viewer opens a recording: playing from its start | on its last frame
 PELVIS = "cassie-pelvis"  # the body the 3D view's eye follows
 
 
@@ -167,11 +168,15 @@ def follow_eye(world: str, start=None) -> rrb.EyeControls3D:
 
 
 def episode_blueprint(prefixes: list[str], names: list[str] | None = None, starts=None,
-                      layout: str = "plots") -> rrb.Blueprint:
+                      layout: str = "plots", open_at: str = "start") -> rrb.Blueprint:
     """One tab per episode: the 3D scene, its eye following the pelvis (``starts``: each episode's
-    first pelvis position), beside its main time series (``layout="plots"``) or alone (``"3d"``)."""
+    first pelvis position), beside its main time series (``layout="plots"``) or alone (``"3d"``).
+    ``open_at``: ``start`` (the viewer plays from the first frame) or ``end`` (it shows the last:
+    an episode cut at a moment, e.g. during a push, for a picture)."""
     if layout not in LAYOUTS:
         raise ValueError(f"unknown rerun layout {layout!r}; valid: {', '.join(LAYOUTS)}")
+    if open_at not in OPEN_AT:
+        raise ValueError(f"unknown rerun opening {open_at!r}; valid: {', '.join(OPEN_AT)}")
     tabs = []
     for i, p in enumerate(prefixes):
         view = rrb.Spatial3DView(origin=f"{p}/world", name="3D",
@@ -184,4 +189,5 @@ def episode_blueprint(prefixes: list[str], names: list[str] | None = None, start
                  for k in ("base_vx", "base_z", "phi", "grf_z", "reward", "action")]
         tabs.append(rrb.Horizontal(view, rrb.Vertical(*plots[:3]), rrb.Vertical(*plots[3:]), column_shares=[3, 2, 2],
                                    name=name))
-    return rrb.Blueprint(rrb.Tabs(*tabs), collapse_panels=layout == "3d")
+    panels = [rrb.TimePanel(play_state="following")] if open_at == "end" else []
+    return rrb.Blueprint(rrb.Tabs(*tabs), *panels, collapse_panels=layout == "3d")
