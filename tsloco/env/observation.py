@@ -83,6 +83,7 @@ def observe(loop: BatchLoop, out: np.ndarray | None = None, estimated: bool = Fa
     (sensor noise, :meth:`~tsloco.sim.batch.BatchLoop.write_estimates` first)."""
     out = np.empty((loop.n, OBS_DIM)) if out is None else out
     idx = loop.idx
-    _assemble(out, loop.sims.ctrl_fields if estimated else loop.sims.fields, loop.sims.dims, loop.speed, loop.phase, idx.motor_qpos, idx.motor_dof,
+    fields = loop.sims.ctrl_fields if estimated else loop.sims.fields
+    _assemble(out, fields, loop.sims.dims, loop.speed, loop.phase, idx.motor_qpos, idx.motor_dof,
               idx.passive_qpos, idx.passive_dof, idx.foot_site, int(idx.pelvis_body))
     return out

@@ -72,9 +72,10 @@ class Sensors:
     def restart(self, envs) -> None:
         """New episodes in the simulations ``envs`` (their initial state written): a latency
         each; until a step has run, what they observe is their initial state."""
+        if self.late is None:
+            return  # no latency: the observation reads the current state, never the kept one
         envs = np.asarray(envs, np.int64)
-        if self.late is not None:
-            self.est.late[envs] = self.late_rng.integers(self.late[0], self.late[1] + 1, envs.size)
+        self.est.late[envs] = self.late_rng.integers(self.late[0], self.late[1] + 1, envs.size)
         for e in envs:
             self.est.seen_q[e], self.est.seen_v[e] = self.loop.datas[e].qpos, self.loop.datas[e].qvel
 

@@ -363,21 +363,26 @@ class BatchLoop:
         import copy
 
         self.models = [copy.copy(self.m) for _ in range(self.n)]
-        if controller_nominal and self.ctrl_datas is None:
-            self.ctrl_datas = [mujoco.MjData(self.m) for _ in range(self.n)]
+        if controller_nominal:
+            self._controller_datas()
         self.sims = SimPointers.of(self.m, self.datas, self.models, self.ctrl_datas)
+
+    def _controller_datas(self) -> None:
+        """The controller's own ``mjData`` of the nominal model, one per simulation (made once,
+        holding the simulation's state and kinematics until the loop writes it every tick)."""
+        if self.ctrl_datas is None:
+            self.ctrl_datas = [mujoco.MjData(self.m) for _ in range(self.n)]
+            for c, d in zip(self.ctrl_datas, self.datas):
+                c.qpos[:], c.qvel[:] = d.qpos, d.qvel
+                mujoco.mj_kinematics(self.m, c)
 
     def use_estimate(self) -> Estimate:
         """Let the controller and the observation read an estimate of the state (sensor noise and
         latency, :mod:`tsloco.sim.estimate`):
         it gets its own ``mjData`` of the nominal model (as with :meth:`own_models`); returns
         :attr:`est`, whose arrays the caller fills every policy step."""
-        if self.ctrl_datas is None:
-            self.ctrl_datas = [mujoco.MjData(self.m) for _ in range(self.n)]
-            for c, d in zip(self.ctrl_datas, self.datas):
-                c.qpos[:], c.qvel[:] = d.qpos, d.qvel
-                mujoco.mj_kinematics(self.m, c)
-            self.sims = SimPointers.of(self.m, self.datas, self.models, self.ctrl_datas)
+        self._controller_datas()
+        self.sims = SimPointers.of(self.m, self.datas, self.models, self.ctrl_datas)
         self.est = self.est._replace(on=True)
         return self.est
 
