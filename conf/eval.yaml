@@ -30,6 +30,7 @@ log:
   rerun_hz: 200     # 3D frames per second in rollout.rrd (2000 = every 2 kHz tick)
   rerun_layout: plots  # each episode's tab: plots (the 3D scene beside its time series) | 3d (the scene alone)
   rerun_open: start    # the viewer plays from the start | end: opens on the last frame (an episode cut mid-push, for a picture)
+  rerun_eye: side      # the 3D view follows the pelvis from: side (the right, a little ahead) | behind (lateral sway, pushes)
   progress: true    # tqdm bar over the policy steps
 
 hydra:
@@ -54,6 +55,8 @@ hydra:
         sim=floor|hung|held     the simulator variant
         log.rerun=true          write rollout.rrd
         log.rerun_layout=3d     the 3D scene alone in each episode's tab (default: beside its plots)
+        log.rerun_open=end      open on the last frame (default: play from the start)
+        log.rerun_eye=behind    the 3D view follows the pelvis from behind (default: side)
         perturb.push_force=[0,200,0] perturb.push_time=1.0   a 0.1 s push on the pelvis (N, heading frame)
 
       Examples:

@@ -175,7 +175,9 @@ def test_missing_or_invalid_checkpoints_give_clear_errors(tmp_path, joint_run):
                           (["policy=zero", "log.rerun_layout=wide"],
                            "log.rerun_layout must be one of plots, 3d, got 'wide'"),
                           (["policy=zero", "log.rerun_open=middle"],
-                           "log.rerun_open must be one of start, end, got 'middle'")):
+                           "log.rerun_open must be one of start, end, got 'middle'"),
+                          (["policy=zero", "log.rerun_eye=above"],
+                           "log.rerun_eye must be one of side, behind, got 'above'")):
         with pytest.raises(SystemExit, match=re.escape(message)):
             rewrite_argv(args)
     assert rewrite_argv(["policy=zero", "--cfg", "job"])[0].startswith("hydra.run.dir=")  # before the flags

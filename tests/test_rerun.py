@@ -224,8 +224,15 @@ def test_the_3d_eye_follows_the_pelvis_and_the_3d_layout_shows_the_scene_alone(z
     assert [v[0] for v in bp["views"]] == ["3D", "3D"] and len(bp["tabs"]) == 2
     assert not _blueprint_values(os.path.join(out3d, "rollout.rrd"), "TimePanelBlueprint:play_state")  # plays
     _, end = run_eval(policy="zero", speeds=[0.5], seconds=0.25, out_dir=str(tmp_path / "evend"),
-                      overrides=[f"reference={REF}", "log.rerun_hz=40", "log.rerun_open=end"])
+                      overrides=[f"reference={REF}", "log.rerun_hz=40", "log.rerun_open=end", "log.rerun_eye=behind"])
     import rerun.blueprint as rrb
+
+    # the default eye sits to the robot's right (y < pelvis), "behind" behind it (x < pelvis)
+    start = df[df.episode == 0].iloc[0]
+    side_eye = _blueprint_values(rrd, "EyeControls3D:position")
+    behind_eye = _blueprint_values(os.path.join(end, "rollout.rrd"), "EyeControls3D:position")
+    assert side_eye[0][1] < start.base_y - 1.0 and side_eye[0][0] > start.base_x
+    assert behind_eye[0][0] < start.base_x - 1.0 and abs(behind_eye[0][1] - start.base_y) < 1.0
 
     following = [rrb.components.PlayState.Following.value]  # the viewer on the last frame
     assert _blueprint_values(os.path.join(end, "rollout.rrd"), "TimePanelBlueprint:play_state") == following

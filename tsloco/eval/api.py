@@ -54,7 +54,7 @@ def check_options(cfg) -> None:
         raise EvalError(f"seconds must be > 0, got {cfg.seconds}")
     if int(cfg.episodes) < 1:
         raise EvalError(f"episodes must be >= 1, got {cfg.episodes}")
-    from tsloco.viz.rollout import LAYOUTS, OPEN_AT
+    from tsloco.viz.rollout import EYES, LAYOUTS, OPEN_AT
 
     from tsloco.eval.perturb import Push, PushError
 
@@ -66,6 +66,8 @@ def check_options(cfg) -> None:
         raise EvalError(f"log.rerun_layout must be one of {', '.join(LAYOUTS)}, got {cfg.log.rerun_layout!r}")
     if cfg.log.get("rerun_open", "start") not in OPEN_AT:
         raise EvalError(f"log.rerun_open must be one of {', '.join(OPEN_AT)}, got {cfg.log.rerun_open!r}")
+    if cfg.log.get("rerun_eye", "side") not in EYES:
+        raise EvalError(f"log.rerun_eye must be one of {', '.join(EYES)}, got {cfg.log.rerun_eye!r}")
     if cfg.get("randomize") is not None:
         from tsloco.env.randomize import RandomizeConfig
 
@@ -226,9 +228,12 @@ def evaluate(cfg: DictConfig, out_dir: str, run: Run | None = None):
 
         rrd = os.path.join(out_dir, "rollout.rrd")
         prefixes = [f"episodes/{ep.index:02d}_v{ep.cmd_vx:.2f}" for ep in episodes]
-        starts = [ep.qpos[0, 0, 0:3] for ep in episodes]
+        # where each episode's eye begins: the pelvis at the frame the viewer opens on
+        at = 0 if cfg.log.get("rerun_open", "start") == "start" else -1
+        starts = [ep.qpos[at, at, 0:3] for ep in episodes]
         blueprint = episode_blueprint(prefixes, starts=starts, layout=str(cfg.log.get("rerun_layout", "plots")),
-                                      open_at=str(cfg.log.get("rerun_open", "start")))
+                                      open_at=str(cfg.log.get("rerun_open", "start")),
+                                      eye=str(cfg.log.get("rerun_eye", "side")))
         rec = open_recording(rrd, "tsloco_eval", blueprint=blueprint)
         names = action_names(env.action, env.cfg.clock is not None)
         for ep, prefix in zip(episodes, prefixes):

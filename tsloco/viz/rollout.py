@@ -12,7 +12,7 @@ Under an entity prefix ``P`` (``episodes/<k>_v<speed>`` in ``rollout.rrd``,
 * ``P/world/forces/{grf,f_ref}``: measured GRF (world frame, that tick's) and F_ref
   (heading frame rotated to world) as arrows at the measured feet, 1 m per
   ``FORCE_SCALE`` N; ``…/forces/push``: a push on the pelvis (:mod:`tsloco.eval.perturb`),
-  an arrow ending at the pelvis, same scale;
+  an arrow ending at the pelvis, 1 m per ``PUSH_SCALE`` N (pushes are 100-300 N);
 * ``P/plots/…``: base forward velocity vs command, base height vs reference, φ per
   leg, vertical GRF vs F_ref, the reward and every ``r_<term>``, the actions.
 
@@ -32,7 +32,8 @@ from tsloco.references.table import BASE_Z, F_REF, PHI, X_REF
 from tsloco.sim.batch import FOOT_ACTIONS
 from tsloco.viz.robot import Kinematics, body_names, heading_to_world, rotate_heading, visual_geoms
 
-FORCE_SCALE = 1000.0  # N per metre of arrow
+FORCE_SCALE = 1000.0  # N per metre of a GRF or F_ref arrow
+PUSH_SCALE = 250.0  # N per metre of the push arrow
 FEET_COLORS = {"measured": (30, 30, 30), "target": (240, 160, 0), "reference": (0, 170, 80)}
 
 
@@ -127,7 +128,7 @@ def log_episode(rec: rr.RecordingStream, m, ep, prefix: str, hz: float = 200.0, 
         rec.send_columns(path, indexes=times, columns=rr.Arrows3D.columns(
             origins=soles.reshape(-1, 3), vectors=vec.reshape(-1, 3) / FORCE_SCALE).partition([2] * K))
     if ep.push is not None and np.any(ep.push):  # the push on the pelvis, an arrow pointing into it
-        push = np.repeat(ep.push, T, axis=0)[ticks] / FORCE_SCALE
+        push = np.repeat(ep.push, T, axis=0)[ticks] / PUSH_SCALE
         path = f"{world}/forces/push"
         rec.log(path, rr.Arrows3D.from_fields(colors=[(240, 170, 20)], radii=[0.012]), static=True)
         rec.send_columns(path, indexes=times, columns=rr.Arrows3D.columns(origins=base_p - push, vectors=push).partition([1] * K))
@@ -157,20 +158,27 @@ def log_episode(rec: rr.RecordingStream, m, ep, prefix: str, hz: float = 200.0, 
 LAYOUTS = ("plots", "3d")  # the 3D scene beside its main time series | the 3D scene alone
 OPEN_AT = ("start", "end")  # where the viewer opens a recording: playing from its start | on its last frame
 PELVIS = "cassie-pelvis"  # the body the 3D view's eye follows
+# where the eye sits and looks, relative to the pelvis (world axes: x forward, y left, z up)
+EYES = {"side": ((0.9, -2.4, 0.45), (0.2, 0.0, -0.4)),  # from the right, a little ahead: the gait
+        "behind": ((-2.6, -0.5, 0.6), (0.3, 0.0, -0.3))}  # from behind: lateral sway and pushes
 
 
-def follow_eye(world: str, start=None) -> rrb.EyeControls3D:
-    """An eye that follows the pelvis of the robot under ``world``, from the side and a little
-    ahead (``start``: the pelvis position at the first frame, where the eye begins)."""
+def follow_eye(world: str, start=None, eye: str = "side") -> rrb.EyeControls3D:
+    """An eye that follows the pelvis of the robot under ``world``, from one of ``EYES``
+    (``start``: the pelvis position at the frame the viewer opens on, where the eye begins)."""
+    if eye not in EYES:
+        raise ValueError(f"unknown rerun eye {eye!r}; valid: {', '.join(EYES)}")
     x, y, z = (0.0, 0.0, 0.9) if start is None else (float(v) for v in start)
-    return rrb.EyeControls3D(tracking_entity=f"{world}/robot/{PELVIS}", position=(x + 0.9, y - 2.4, z + 0.45),
-                             look_target=(x + 0.2, y, z - 0.4))
+    (px, py, pz), (lx, ly, lz) = EYES[eye]
+    return rrb.EyeControls3D(tracking_entity=f"{world}/robot/{PELVIS}", position=(x + px, y + py, z + pz),
+                             look_target=(x + lx, y + ly, z + lz))
 
 
 def episode_blueprint(prefixes: list[str], names: list[str] | None = None, starts=None,
-                      layout: str = "plots", open_at: str = "start") -> rrb.Blueprint:
-    """One tab per episode: the 3D scene, its eye following the pelvis (``starts``: each episode's
-    first pelvis position), beside its main time series (``layout="plots"``) or alone (``"3d"``).
+                      layout: str = "plots", open_at: str = "start", eye: str = "side") -> rrb.Blueprint:
+    """One tab per episode: the 3D scene, its eye following the pelvis from ``eye`` (``starts``:
+    each episode's first pelvis position), beside its main time series (``layout="plots"``) or
+    alone (``"3d"``).
     ``open_at``: ``start`` (the viewer plays from the first frame) or ``end`` (it shows the last:
     an episode cut at a moment, e.g. during a push, for a picture)."""
     if layout not in LAYOUTS:
@@ -180,7 +188,7 @@ def episode_blueprint(prefixes: list[str], names: list[str] | None = None, start
     tabs = []
     for i, p in enumerate(prefixes):
         view = rrb.Spatial3DView(origin=f"{p}/world", name="3D",
-                                 eye_controls=follow_eye(f"{p}/world", None if starts is None else starts[i]))
+                                 eye_controls=follow_eye(f"{p}/world", None if starts is None else starts[i], eye))
         name = names[i] if names else p
         if layout == "3d":
             tabs.append(rrb.Horizontal(view, name=name))
@@ -189,5 +197,9 @@ def episode_blueprint(prefixes: list[str], names: list[str] | None = None, start
                  for k in ("base_vx", "base_z", "phi", "grf_z", "reward", "action")]
         tabs.append(rrb.Horizontal(view, rrb.Vertical(*plots[:3]), rrb.Vertical(*plots[3:]), column_shares=[3, 2, 2],
                                    name=name))
-    panels = [rrb.TimePanel(play_state="following")] if open_at == "end" else []
-    return rrb.Blueprint(rrb.Tabs(*tabs), *panels, collapse_panels=layout == "3d")
+    if open_at == "end":  # the time panel as collapse_panels would leave it, on the last frame
+        panels = [rrb.TimePanel(play_state="following", state="collapsed" if layout == "3d" else None)]
+        if layout == "3d":
+            panels += [rrb.BlueprintPanel(state="collapsed"), rrb.SelectionPanel(state="collapsed")]
+        return rrb.Blueprint(rrb.Tabs(*tabs), *panels)
+    return rrb.Blueprint(rrb.Tabs(*tabs), collapse_panels=layout == "3d")
