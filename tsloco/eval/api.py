@@ -228,12 +228,11 @@ def evaluate(cfg: DictConfig, out_dir: str, run: Run | None = None):
 
         rrd = os.path.join(out_dir, "rollout.rrd")
         prefixes = [f"episodes/{ep.index:02d}_v{ep.cmd_vx:.2f}" for ep in episodes]
-        # where each episode's eye begins: the pelvis at the frame the viewer opens on
-        at = 0 if cfg.log.get("rerun_open", "start") == "start" else -1
+        open_at = str(cfg.log.get("rerun_open", "start"))
+        at = 0 if open_at == "start" else -1  # each eye begins at the pelvis of the frame the viewer opens on
         starts = [ep.qpos[at, at, 0:3] for ep in episodes]
         blueprint = episode_blueprint(prefixes, starts=starts, layout=str(cfg.log.get("rerun_layout", "plots")),
-                                      open_at=str(cfg.log.get("rerun_open", "start")),
-                                      eye=str(cfg.log.get("rerun_eye", "side")))
+                                      open_at=open_at, eye=str(cfg.log.get("rerun_eye", "side")))
         rec = open_recording(rrd, "tsloco_eval", blueprint=blueprint)
         names = action_names(env.action, env.cfg.clock is not None)
         for ep, prefix in zip(episodes, prefixes):

@@ -177,7 +177,7 @@ def follow_eye(world: str, start=None, eye: str = "side") -> rrb.EyeControls3D:
 def episode_blueprint(prefixes: list[str], names: list[str] | None = None, starts=None,
                       layout: str = "plots", open_at: str = "start", eye: str = "side") -> rrb.Blueprint:
     """One tab per episode: the 3D scene, its eye following the pelvis from ``eye`` (``starts``:
-    each episode's first pelvis position), beside its main time series (``layout="plots"``) or
+    each episode's pelvis position at the frame the viewer opens on), beside its main time series (``layout="plots"``) or
     alone (``"3d"``).
     ``open_at``: ``start`` (the viewer plays from the first frame) or ``end`` (it shows the last:
     an episode cut at a moment, e.g. during a push, for a picture)."""
@@ -197,9 +197,7 @@ def episode_blueprint(prefixes: list[str], names: list[str] | None = None, start
                  for k in ("base_vx", "base_z", "phi", "grf_z", "reward", "action")]
         tabs.append(rrb.Horizontal(view, rrb.Vertical(*plots[:3]), rrb.Vertical(*plots[3:]), column_shares=[3, 2, 2],
                                    name=name))
-    if open_at == "end":  # the time panel as collapse_panels would leave it, on the last frame
-        panels = [rrb.TimePanel(play_state="following", state="collapsed" if layout == "3d" else None)]
-        if layout == "3d":
-            panels += [rrb.BlueprintPanel(state="collapsed"), rrb.SelectionPanel(state="collapsed")]
-        return rrb.Blueprint(rrb.Tabs(*tabs), *panels)
-    return rrb.Blueprint(rrb.Tabs(*tabs), collapse_panels=layout == "3d")
+    collapse = layout == "3d"
+    # a time panel given here replaces the one collapse_panels would collapse, so it says so itself
+    panels = [rrb.TimePanel(play_state="following", state="collapsed" if collapse else None)] if open_at == "end" else []
+    return rrb.Blueprint(rrb.Tabs(*tabs), *panels, collapse_panels=collapse)
