@@ -24,6 +24,9 @@ pooled: episodes, falls, survival with its 95 % Clopper–Pearson interval, medi
 recover) and ``compare.png`` (survival under the lateral push against each axis's values, a
 line per policy, the intervals as bars).
 
+A policy's episode sets already in ``--out`` are reused (the sweep's ``sweep_key.json``: same checkpoint file, same
+settings), unless ``--fresh``: adding a policy to the comparison evaluates only that policy.
+
     python analysis/robust_compare.py --policy pretrained:task --policy pretrained:joint
 """
 
@@ -65,6 +68,7 @@ def parse_args(argv=None):
     p.add_argument("--seconds", type=float, default=5.0, help="episode length, s (default 5)")
     p.add_argument("--seed", type=int, default=0, help="initial-state seed, as tsloco.eval's")
     p.add_argument("--workers", type=int, default=1, help="threads stepping the simulations")
+    p.add_argument("--fresh", action="store_true", help="evaluate every policy again, even one already in --out")
     p.add_argument("--out", default=None, help="output folder (default outputs/figures/robust_compare)")
     return p.parse_args(argv)
 
@@ -89,7 +93,7 @@ def _sweep(a, policies, out: str, forces: str, directions: str, vary=None, fixed
     args = [x for p in policies for x in ("--policy", p)]
     args += ["--speeds", a.speeds, "--forces", forces, "--directions", directions, "--phases", a.phases,
              "--seconds", str(a.seconds), "--seed", str(a.seed), "--workers", str(a.workers), "--out", out]
-    args += [x for s in fixed for x in ("--set", s)] + (["--vary", vary] if vary else [])
+    args += [x for s in fixed for x in ("--set", s)] + (["--vary", vary] if vary else []) + (["--fresh"] if a.fresh else [])
     robustness.run(robustness.parse_args(args))
     return pd.read_csv(os.path.join(out, "episodes.csv"), dtype={"value": str})  # values as --vary wrote them
 

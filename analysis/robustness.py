@@ -28,6 +28,10 @@ policy's env, gains and reward are its run's), or one ``randomize.*`` key. Value
 magnitude. ``--set KEY=VALUE`` (repeatable, the same keys) applies to every episode of the sweep: the sensor-noise
 sweep is ``--set randomize=sensors --vary randomize.obs_noise_scale=0,1,2,4`` (tsloco/env/sensors.py).
 
+Each episode set's rollouts (``evals/<tag>/``) are reused when that directory's ``sweep_key.json`` shows the
+same checkpoint file (its SHA-1), settings, speeds, length and seed, unless ``--fresh``: a sweep over more policies or
+values evaluates only what is new. Evaluate afresh after changing the simulator or a controller.
+
 Survival comes with its 95 % binomial confidence interval (Clopper–Pearson, ``scipy.stats.binomtest``):
 ``survival_lo``, ``survival_hi`` in ``summary.csv``.
 
@@ -37,6 +41,8 @@ Survival comes with its 95 % binomial confidence interval (Clopper–Pearson, ``
 from __future__ import annotations
 
 import argparse
+import hashlib
+import json
 import os
 import sys
 
@@ -73,6 +79,7 @@ def parse_args(argv=None):
                    help="an evaluation setting for every episode, of --vary's keys (e.g. randomize=sensors); repeatable")
     p.add_argument("--seed", type=int, default=0, help="initial-state seed, as tsloco.eval's")
     p.add_argument("--workers", type=int, default=1, help="threads stepping the simulations")
+    p.add_argument("--fresh", action="store_true", help="evaluate every episode set again, even one already in --out")
     p.add_argument("--out", default=None, help="output folder (default outputs/figures/robustness)")
     return p.parse_args(argv)
 
@@ -180,13 +187,35 @@ def _policy_spec(value: str, action: str) -> dict:
     except CheckpointError as exc:
         raise AnalysisError(f"--policy {value}: {exc}") from None
     label = value if value.startswith("pretrained:") else os.path.basename(run.run_dir)
-    return {"label": label, "checkpoint": value, "policy": "checkpoint", "overrides": []}
+    with open(run.checkpoint, "rb") as f:
+        sha = hashlib.sha1(f.read()).hexdigest()
+    return {"label": label, "checkpoint": value, "policy": "checkpoint", "overrides": [], "sha1": sha}
+
+
+def _evaluate(spec: dict, overrides: list[str], speeds, a, where: str) -> pd.DataFrame:
+    """One episode set's rollout table: ``where``'s, if its ``sweep_key.json`` matches, else evaluated there."""
+    from tsloco.eval import EvalError, run_eval
+    from tsloco.provenance import git_sha
+
+    key = {"policy": spec["policy"], "checkpoint_sha1": spec.get("sha1"), "overrides": [o for o in overrides if not o.startswith("workers=")],  # threads: same episodes
+           "speeds": [float(v) for v in speeds], "seconds": float(a.seconds), "seed": int(a.seed)}
+    key_path, table = os.path.join(where, "sweep_key.json"), os.path.join(where, "rollouts.parquet")
+    if not a.fresh and os.path.isfile(key_path) and os.path.isfile(table):
+        with open(key_path) as f:
+            if {k: v for k, v in json.load(f).items() if k in key} == key:
+                return pd.read_parquet(table)
+    try:
+        df, _ = run_eval(checkpoint=spec["checkpoint"], policy=spec["policy"], speeds=speeds, seconds=a.seconds,
+                         seed=a.seed, rerun=False, out_dir=where, overrides=overrides)
+    except EvalError as exc:
+        raise AnalysisError(str(exc)) from None
+    write_json({**key, "code": git_sha()}, key_path)
+    return df
 
 
 def run(a):
     from tqdm import tqdm
 
-    from tsloco.eval import EvalError, run_eval
     from tsloco.eval.perturb import STEP_DT, Push
 
     speeds, pushes, phases, (vary_key, vary_values) = _sweep(a)
@@ -205,11 +234,7 @@ def run(a):
         tag = f"{spec['label'].replace(':', '_').replace(' ', '_')}_f{force:g}_{direction}_p{phase:g}"
         if vary_key:
             tag += f"_v{vary_values.index(value)}"  # the value's place in --vary
-        try:
-            df, _ = run_eval(checkpoint=spec["checkpoint"], policy=spec["policy"], speeds=speeds, seconds=a.seconds,
-                             seed=a.seed, rerun=False, out_dir=os.path.join(out, "evals", tag), overrides=ov)
-        except EvalError as exc:
-            raise AnalysisError(str(exc)) from None
+        df = _evaluate(spec, ov, speeds, a, os.path.join(out, "evals", tag))
         m = episode_metrics(df, a.tol, push_start, push_end)
         rows.append(m.assign(policy=spec["label"], vary=vary_key or "", value=value or "", force_N=force,
                              direction=direction, phase0=phase,
@@ -226,7 +251,7 @@ def run(a):
     summary.to_csv(os.path.join(out, "summary.csv"), index=False)
     doc = {"options": {k: getattr(a, k) for k in ("policy", "action", "speeds", "forces", "directions", "phases",
                                                    "push_time", "duration", "seconds", "tol", "seed", "vary",
-                                                   "fixed")},
+                                                   "fixed", "fresh")},
            "push_end_s": float(push_end), "summary": summary.to_dict(orient="records")}
     write_json(doc, os.path.join(out, "robustness.json"))
     labels = [s["label"] for s in specs]

@@ -409,6 +409,48 @@ def test_robustness_curve_over_checkpoints(trained, tmp_path, capsys):
     assert os.path.isfile(tmp_path / "rc" / "robustness_curve.png")  # the runs side by side
 
 
+def test_robustness_sweep_reuses_an_episode_set_only_for_the_same_checkpoint_and_settings(trained, tmp_path):
+    """A second sweep with one more policy evaluates only that policy; a checkpoint file whose
+    weights changed, another setting or ``--fresh`` are evaluated again."""
+    import shutil
+
+    import torch
+
+    from analysis import robustness
+
+    task, joint = find_runs([str(trained)])
+    run = shutil.copytree(task, tmp_path / "task_copy")
+    ckpt = str(run / "checkpoints" / "model_2.pt")
+    sweep = ["--speeds", "0.5", "--forces", "150", "--directions", "left", "--phases", "0", "--seconds", "0.5",
+             "--push-time", "0.25", "--out", str(tmp_path / "o")]
+    table = tmp_path / "o" / "evals" / "task_copy_f150_left_p0" / "rollouts.parquet"
+
+    def stamp():
+        return os.stat(table).st_mtime_ns
+
+    first = robustness.main(["--policy", ckpt, *sweep])["summary"]
+    t0 = stamp()
+    both = robustness.main(["--policy", ckpt, "--policy", os.path.join(joint, "checkpoints", "model_2.pt"), *sweep])
+    assert stamp() == t0  # reused
+    assert both["summary"].iloc[:1].reset_index(drop=True).equals(first)
+    assert len(both["summary"]) == 2  # the joint policy evaluated
+    state = torch.load(ckpt, weights_only=False)
+    for k, v in state["actor_state_dict"].items():
+        if v.is_floating_point():
+            v.mul_(1.5)
+    torch.save(state, ckpt)
+    robustness.main(["--policy", ckpt, *sweep])
+    t1 = stamp()
+    assert t1 != t0  # new weights: evaluated again
+    robustness.main(["--policy", ckpt, *sweep[:-2], "--seed", "3", "--out", str(tmp_path / "o")])
+    t2 = stamp()
+    assert t2 != t1  # another seed
+    robustness.main(["--policy", ckpt, *sweep[:-2], "--seed", "3", "--workers", "2", "--out", str(tmp_path / "o")])
+    assert stamp() == t2  # the number of threads changes no episode
+    robustness.main(["--policy", ckpt, *sweep[:-2], "--seed", "3", "--fresh", "--out", str(tmp_path / "o")])
+    assert stamp() != t2
+
+
 def test_analysis_without_the_cassie_model_says_so(tmp_path):
     r = subprocess.run([sys.executable, os.path.join(ROOT, "analysis", "episode_ends.py"), "--episodes", "1",
                         "--out", str(tmp_path)], capture_output=True, text=True, timeout=300,
