@@ -15,7 +15,12 @@ first hold (``--hold`` walking checkpoints in a row); a run that has not walked 
 censored at its last evaluated checkpoint. With ``--confirmed`` a checkpoint walks only when
 its second evaluation on fresh episodes walks too (``walking_bar.py --confirm-seed``); a run
 whose first walking checkpoint has no second evaluation is "unconfirmed" and has no first
-walk.
+walk. ``--late-tilt`` is the second view: a checkpoint walks when it meets the bar with the
+tilt limit applied from 1 s on (``walks_late_tilt``, and with ``--confirmed`` its second
+evaluation's ``walks_late_tilt_confirmed``), for the first walk and the hold alike; the gap
+between the two views is what the start from the initial state costs. A row without the
+late-tilt columns (evaluated before they existed: ``walking_bar.py --fill-late``) does not
+walk in this view.
 
 Per (space, step): seeds, how many walked, mean and median samples to first walk over the
 seeds that walked, and a 95 % bootstrap confidence interval of the mean
@@ -67,6 +72,8 @@ def parse_args(argv=None):
                    help="count a checkpoint as walking only if its walk is confirmed on fresh episodes "
                         "(walking_bar.py --confirm-seed: walks_confirmed); a run whose first walk is not "
                         "confirmable is marked unconfirmed")
+    p.add_argument("--late-tilt", action="store_true",
+                   help="walks = the bar with its tilt limit from 1 s on (walks_late_tilt), for first walk and hold")
     p.add_argument("--out", default=None)
     a = p.parse_args(argv)
     if a.grid < 1 or a.hold < 1 or a.min_seeds < 1:
@@ -112,6 +119,11 @@ def run_row(run: str, a) -> dict | None:
     except AnalysisError as exc:  # a run not yet put to the bar is no seed that failed it
         print(f"warning: {exc}; not counted", file=sys.stderr)
         return None
+    if a.late_tilt:  # the view with the tilt limit from 1 s on; a row without the column does not walk
+        late = table.get("walks_late_tilt", pd.Series(np.nan, index=table.index))
+        table = table.assign(walks=late.where(late.notna(), False).astype(bool),
+                             walks_confirmed=table.get("walks_late_tilt_confirmed",
+                                                       pd.Series(np.nan, index=table.index)))
     unconfirmed, hold = False, walk_measures(table, a.hold)["hold_samples"]  # the hold: the bar's own rows
     if a.confirmed and len(table):
         confirmed = table.get("walks_confirmed", pd.Series(np.nan, index=table.index))
@@ -246,7 +258,7 @@ def _plot_profile(runs: pd.DataFrame, conditions: list[tuple[str, float, str]], 
 
 
 def run(a) -> dict:
-    out = out_dir(a.out, "step_sweep")
+    out = out_dir(a.out, "step_sweep_late_tilt" if a.late_tilt else "step_sweep")
     rows, other = [], []
     for r in find_runs(a.runs):
         row = run_row(r, a)
@@ -269,7 +281,8 @@ def run(a) -> dict:
                    for s, b in best.items() if b is not None and float(b["step"]) != SHARED_STEP]
     runs.to_csv(os.path.join(out, "runs.csv"), index=False)
     points.to_csv(os.path.join(out, "points.csv"), index=False)
-    res = {"runs": runs.to_dict("records"), "points": points.to_dict("records"), "comparisons": comparisons,
+    view = ("late tilt" if a.late_tilt else "the bar") + (", confirmed" if a.confirmed else "")
+    res = {"view": view, "runs": runs.to_dict("records"), "points": points.to_dict("records"), "comparisons": comparisons,
            "left_out": other, "out": out, "figure": _plot_sweep(runs, points, os.path.join(out, "step_sweep.png")),
            "profile": _plot_profile(runs, conditions, os.path.join(out, "profile.png"), rng)}
     write_json(res, os.path.join(out, "step_sweep.json"))
@@ -281,6 +294,7 @@ def _m(v) -> str:
 
 
 def report(res: dict) -> None:
+    print(f"walks = {res['view']}")
     print("| space | Adam step | seeds | walked | first walk per seed (M) | mean (M) [95 % CI] | median | holds |")
     print("|---|---|---|---|---|---|---|---|")
     for p in res["points"]:

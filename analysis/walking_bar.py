@@ -24,8 +24,10 @@ A walk confirmed on fresh episodes: ``--confirm-seed N`` evaluates every walking
 once more, the same bar with the evaluation seed ``N`` instead of 0 (other initial phases,
 speeds within the bins and base-velocity draws), into ``walks_confirmed`` and
 ``confirm_seed``. A walking row whose checkpoint file is not here keeps ``walks_confirmed``
-empty: unconfirmed, not guessed. ``analysis/step_sweep.py --confirmed`` counts only
-confirmed walks.
+empty: unconfirmed, not guessed. A row that walks only with the late tilt is evaluated again too,
+and ``walks_late_tilt_confirmed`` keeps that second evaluation's late-tilt verdict (for every
+row evaluated again). ``analysis/step_sweep.py --confirmed`` counts only confirmed walks,
+and with ``--late-tilt`` the confirmed late-tilt walks.
 
     python analysis/walking_bar.py runs/task_fast_step_s0 --every 50
 """
@@ -172,22 +174,32 @@ def fill_late(run: str, a, rows: list[dict], path: str) -> list[dict]:
     return rows
 
 
+def _walks_late(r: dict) -> bool:
+    v = r.get("walks_late_tilt", np.nan)
+    return not pd.isna(v) and bool(v)
+
+
 def confirm(run: str, a, rows: list[dict], path: str) -> list[dict]:
-    """Every walking row not yet confirmed with ``a.confirm_seed`` evaluated again with that
-    seed (:func:`bar_row`): ``walks_confirmed`` is that evaluation's verdict. A row whose
-    checkpoint is not in ``checkpoints/`` stays unconfirmed. Written after every row."""
+    """Every row that walks (by the bar, or with the late tilt) and is not yet confirmed with
+    ``a.confirm_seed`` evaluated again with that seed (:func:`bar_row`): ``walks_confirmed``
+    and ``walks_late_tilt_confirmed`` are that evaluation's verdicts. A row whose checkpoint
+    is not in ``checkpoints/`` stays unconfirmed. Written after every row."""
     from tqdm import tqdm
 
     folder = os.path.join(run, "checkpoints")
     todo = []
     for i, r in enumerate(rows):
-        done = r.get("confirm_seed") == a.confirm_seed and not pd.isna(r.get("walks_confirmed", np.nan))
+        same = r.get("confirm_seed") == a.confirm_seed
+        done = same and not pd.isna(r.get("walks_confirmed", np.nan)) and \
+            (not _walks_late(r) or not pd.isna(r.get("walks_late_tilt_confirmed", np.nan)))
         ckpt = os.path.join(folder, os.path.basename(str(r["checkpoint"])))
         # latest.pt moves on while a training runs: only model_<it>.pt files are confirmed
-        if bool(r["walks"]) and not done and os.path.basename(ckpt) != "latest.pt" and os.path.isfile(ckpt):
+        if (bool(r["walks"]) or _walks_late(r)) and not done and os.path.basename(ckpt) != "latest.pt" \
+                and os.path.isfile(ckpt):
             todo.append((i, ckpt))
     for i, ckpt in tqdm(todo, desc=f"confirming with seed {a.confirm_seed}", unit="ckpt"):
-        rows[i] = {**rows[i], "walks_confirmed": bar_row(ckpt, a, seed=a.confirm_seed)["walks"],
+        again = bar_row(ckpt, a, seed=a.confirm_seed)
+        rows[i] = {**rows[i], "walks_confirmed": again["walks"], "walks_late_tilt_confirmed": again["walks_late_tilt"],
                    "confirm_seed": a.confirm_seed}
         _save(rows, path)
     return rows

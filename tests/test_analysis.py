@@ -370,10 +370,18 @@ def test_walking_bar_confirms_a_walk_on_fresh_episodes(trained, tmp_path):
     confirmed = pd.read_csv(path)
     df, _ = run_eval(os.path.join(task, "checkpoints", "model_2.pt"), speeds=(0.5,), seconds=1.0, seed=5,
                      out_dir=str(tmp_path / "ev"), rerun=False)
-    assert bool(confirmed.walks_confirmed.iloc[0]) == walking_report(df)["walks"]
+    again = walking_report(df)
+    assert bool(confirmed.walks_confirmed.iloc[0]) == again["walks"]
+    assert bool(confirmed.walks_late_tilt_confirmed.iloc[0]) == again["walks_late_tilt"]
     assert int(confirmed.confirm_seed.iloc[0]) == 5
     walking_bar.main([*args, "--confirm-seed", "5"])  # again: already confirmed, nothing evaluated
     assert pd.read_csv(path).equals(confirmed)
+    # a row that walks only with the late tilt is evaluated again as well
+    table.assign(walks=False, walks_late_tilt=True).to_csv(path, index=False)
+    walking_bar.main([*args, "--confirm-seed", "5"])
+    late = pd.read_csv(path)
+    assert bool(late.walks_late_tilt_confirmed.iloc[0]) == again["walks_late_tilt"]
+    assert bool(late.walks_confirmed.iloc[0]) == again["walks"] and int(late.confirm_seed.iloc[0]) == 5
     with pytest.raises(SystemExit):
         walking_bar.main([*args, "--confirm-seed", "0"])  # the bar's own seed confirms nothing
 

@@ -96,3 +96,26 @@ def test_confirmed_counts_a_walk_only_when_its_second_evaluation_walks(tmp_path)
     assert pd.isna(runs.loc["d", "first_samples"]) and runs.loc["d", "unconfirmed"]
     assert list(runs["hold_samples"]) == [300000] * 4  # the hold is the bar's own: 5 in a row
     assert res["points"][0]["per_seed"] == "0.40 / unconfirmed / 0.30 / unconfirmed"
+
+
+def test_late_tilt_view_counts_the_bar_with_its_tilt_limit_from_one_second(tmp_path):
+    """``--late-tilt``: first walk and hold from ``walks_late_tilt`` (a row without it does not
+    walk); with ``--confirmed`` from ``walks_late_tilt_confirmed``."""
+    r = str(tmp_path)
+    d = _run(r, "t0", ["+experiment=step", "action=task", "ppo.learning_rate=3.68e-4"], 100)  # the bar: 0.5 M
+    path = os.path.join(d, "walking_bar.csv")
+    t = pd.read_csv(path)
+    t["walks_late_tilt"] = [np.nan if i == 20 else i >= 40 for i in t.iteration]  # 0.2 M; 20 not evaluated
+    t["walks_late_tilt_confirmed"] = [np.nan if i < 60 else i >= 60 for i in t.iteration]
+    t["walks_confirmed"] = [True if w else np.nan for w in t.walks]
+    t.to_csv(path, index=False)
+    runs = lambda *flags: pd.DataFrame(step_sweep.main([r, *flags, "--out", str(tmp_path / "o")])["runs"]).iloc[0]  # noqa: E731
+    bar, late = runs(), runs("--late-tilt")
+    assert bar["first_samples"] == 500000 and late["first_samples"] == 200000
+    assert late["hold_samples"] == 200000 and bar["hold_samples"] == 500000
+    confirmed = runs("--late-tilt", "--confirmed")  # 40 walks late but has no second evaluation
+    assert pd.isna(confirmed["first_samples"]) and confirmed["unconfirmed"]
+    t.assign(walks_late_tilt_confirmed=[np.nan if i < 40 else i >= 60 for i in t.iteration]).to_csv(path, index=False)
+    confirmed = runs("--late-tilt", "--confirmed")  # 40 and 50 fail it: the first confirmed is 60
+    assert confirmed["first_samples"] == 300000 and not confirmed["unconfirmed"]
+    assert runs("--confirmed")["first_samples"] == 500000
