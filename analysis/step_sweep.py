@@ -18,9 +18,10 @@ whose first walking checkpoint has no second evaluation is "unconfirmed" and has
 walk. ``--late-tilt`` is the second view: a checkpoint walks when it meets the bar with the
 tilt limit applied from 1 s on (``walks_late_tilt``, and with ``--confirmed`` its second
 evaluation's ``walks_late_tilt_confirmed``), for the first walk and the hold alike; the gap
-between the two views is what the start from the initial state costs. A row without the
-late-tilt columns (evaluated before they existed: ``walking_bar.py --fill-late``) does not
-walk in this view.
+between the two views is what the start from the initial state costs. A row that meets the
+bar walks in this view too; one that misses it and lacks the late-tilt columns (evaluated
+before they existed; ``walking_bar.py --fill-late`` adds them where the checkpoint is kept)
+is unknown, and a seed with an unknown row before its first walk is "unknown", not guessed.
 
 Per (space, step): seeds, how many walked, mean and median samples to first walk over the
 seeds that walked, and a 95 % bootstrap confidence interval of the mean
@@ -119,11 +120,12 @@ def run_row(run: str, a) -> dict | None:
     except AnalysisError as exc:  # a run not yet put to the bar is no seed that failed it
         print(f"warning: {exc}; not counted", file=sys.stderr)
         return None
-    if a.late_tilt:  # the view with the tilt limit from 1 s on; a row without the column does not walk
-        late = table.get("walks_late_tilt", pd.Series(np.nan, index=table.index))
-        table = table.assign(walks=late.where(late.notna(), False).astype(bool),
-                             walks_confirmed=table.get("walks_late_tilt_confirmed",
-                                                       pd.Series(np.nan, index=table.index)))
+    unknown, unknown_rows = False, pd.Series(False, index=table.index)
+    if a.late_tilt:
+        table, unknown_rows = late_view(table)
+        w = table["walks"].where(~unknown_rows, False).to_numpy(bool)
+        table = table.assign(walks=w)
+        unknown = bool(unknown_rows.to_numpy()[:int(np.argmax(w)) if w.any() else len(w)].any())  # before the first
     unconfirmed, hold = False, walk_measures(table, a.hold)["hold_samples"]  # the hold: the bar's own rows
     if a.confirmed and len(table):
         confirmed = table.get("walks_confirmed", pd.Series(np.nan, index=table.index))
@@ -135,13 +137,30 @@ def run_row(run: str, a) -> dict | None:
         unconfirmed = bool(before.any())  # an earlier walk might have confirmed: not guessed
         table = table.assign(walks=walks)
     m = walk_measures(table, a.hold)
-    if unconfirmed:  # not guessed: the seed has no first walk to count
+    if unconfirmed or unknown:  # not guessed: the seed has no first walk to count
         m["first_samples"] = np.nan
+    if unknown_rows[table["samples"] < (hold if np.isfinite(hold) else np.inf)].any():
+        hold = np.nan  # an unknown row before it might have begun an earlier hold
     return {"space": info["space"], "step": point[0], "drop": point[1], "seed": info["seed"],
-            "unconfirmed": unconfirmed,
+            "unconfirmed": unconfirmed, "unknown": unknown,
             "run": os.path.basename(os.path.normpath(run)), "trained_samples": float(metrics["samples"].iloc[-1]),
             "first_samples": m["first_samples"], "hold_samples": hold,
             "last_evaluated_samples": m["last_evaluated_samples"]}
+
+
+def late_view(table: pd.DataFrame) -> tuple[pd.DataFrame, pd.Series]:
+    """The table with ``walks`` (and ``walks_confirmed``) the late-tilt verdicts, and which rows
+    are unknown. The late bar is the looser, so a row that meets the bar walks in it too
+    (and a confirmed walk is a confirmed late walk); a row that misses the bar and lacks the
+    late-tilt columns is unknown."""
+    nan = pd.Series(np.nan, index=table.index, dtype=object)
+    bar = table["walks"].astype(bool)
+    late = table.get("walks_late_tilt", nan).astype(object)
+    late = late.where(late.notna(), bar.where(bar, np.nan).astype(object))
+    conf = table.get("walks_late_tilt_confirmed", nan).astype(object)
+    bar_conf = table.get("walks_confirmed", nan).astype(object)
+    conf = conf.where(conf.notna(), bar_conf.where(bar_conf == True, np.nan))  # noqa: E712
+    return table.assign(walks=late, walks_confirmed=conf), late.isna()
 
 
 # --- statistics ------------------------------------------------------------------------------
@@ -190,8 +209,9 @@ def point_rows(runs: pd.DataFrame, rng) -> pd.DataFrame:
         rows.append({"space": space, "step": step, "drop": bool(drop), "seeds": len(g), "walked": len(x),
                      "mean": x.mean() if len(x) else np.nan, "median": np.median(x) if len(x) else np.nan,
                      "ci_low": lo, "ci_high": hi, "per_seed": " / ".join(
-                         ("unconfirmed" if u else "—") if np.isnan(v) else f"{v / 1e6:.2f}"
-                         for v, u in g.sort_values("seed")[["first_samples", "unconfirmed"]].itertuples(index=False)),
+                         ("unknown" if k else "unconfirmed" if u else "—") if np.isnan(v) else f"{v / 1e6:.2f}"
+                         for v, u, k in g.sort_values("seed")[["first_samples", "unconfirmed", "unknown"]]
+                         .itertuples(index=False)),
                      "holds": int(g["hold_samples"].notna().sum())})
     out = pd.DataFrame(rows)
     return out.sort_values(["space", "step", "drop"], key=lambda c: c.map(space_order) if c.name == "space" else c)

@@ -99,13 +99,13 @@ def test_confirmed_counts_a_walk_only_when_its_second_evaluation_walks(tmp_path)
 
 
 def test_late_tilt_view_counts_the_bar_with_its_tilt_limit_from_one_second(tmp_path):
-    """``--late-tilt``: first walk and hold from ``walks_late_tilt`` (a row without it does not
-    walk); with ``--confirmed`` from ``walks_late_tilt_confirmed``."""
+    """``--late-tilt``: first walk and hold from ``walks_late_tilt``; with ``--confirmed`` from
+    ``walks_late_tilt_confirmed``."""
     r = str(tmp_path)
     d = _run(r, "t0", ["+experiment=step", "action=task", "ppo.learning_rate=3.68e-4"], 100)  # the bar: 0.5 M
     path = os.path.join(d, "walking_bar.csv")
     t = pd.read_csv(path)
-    t["walks_late_tilt"] = [np.nan if i == 20 else i >= 40 for i in t.iteration]  # 0.2 M; 20 not evaluated
+    t["walks_late_tilt"] = [i >= 40 for i in t.iteration]  # 0.2 M
     t["walks_late_tilt_confirmed"] = [np.nan if i < 60 else i >= 60 for i in t.iteration]
     t["walks_confirmed"] = [True if w else np.nan for w in t.walks]
     t.to_csv(path, index=False)
@@ -119,3 +119,21 @@ def test_late_tilt_view_counts_the_bar_with_its_tilt_limit_from_one_second(tmp_p
     confirmed = runs("--late-tilt", "--confirmed")  # 40 and 50 fail it: the first confirmed is 60
     assert confirmed["first_samples"] == 300000 and not confirmed["unconfirmed"]
     assert runs("--confirmed")["first_samples"] == 500000
+
+
+def test_late_tilt_view_of_a_table_written_before_the_late_columns(tmp_path):
+    """A row that meets the bar walks in the late view too; a row that misses it without the
+    late-tilt columns is unknown: the seed's first walk and hold are not guessed."""
+    r = str(tmp_path)
+    d = _run(r, "t0", ["+experiment=step", "action=task", "ppo.learning_rate=3.68e-4"], 100)
+    path = os.path.join(d, "walking_bar.csv")
+    t = pd.read_csv(path)
+    t.to_csv(path, index=False)  # no late-tilt column at all
+    res = step_sweep.main([r, "--late-tilt", "--out", str(tmp_path / "o")])
+    run = pd.DataFrame(res["runs"]).iloc[0]
+    assert run["unknown"] and pd.isna(run["first_samples"]) and pd.isna(run["hold_samples"])
+    assert res["points"][0]["per_seed"] == "unknown"
+    t["walks_late_tilt"] = [False if i < 100 else np.nan for i in t.iteration]  # known where the bar misses
+    t.to_csv(path, index=False)
+    run = pd.DataFrame(step_sweep.main([r, "--late-tilt", "--out", str(tmp_path / "o")])["runs"]).iloc[0]
+    assert not run["unknown"] and run["first_samples"] == 500000 and run["hold_samples"] == 500000
