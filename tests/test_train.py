@@ -243,6 +243,30 @@ def test_resume_accepts_the_runs_own_command_line_and_names_real_changes():
             resumed_config(saved, compose("train", bad), override_keys(bad))
 
 
+def test_a_fine_tune_takes_every_key_its_experiment_sets_also_where_it_equals_the_default():
+    """``resume=<walking run> +experiment=robust``: the recipe's Adam step (task space's 1e-4 is
+    conf/train.yaml's default), its empty step table and ``env.init_joint_vel=reference`` (the
+    default too) replace the parent's 1e-3 with its drop and its ``zero``."""
+    from omegaconf import OmegaConf
+
+    from tsloco.config import compose
+    from tsloco.training.resume import experiment_keys, override_keys, resumed_config
+
+    parent = ["+experiment=walk", "action=task"]  # pretrained:task's recipe: 1e-3, 3e-4 from 3.01 M, zero
+    saved = OmegaConf.create(OmegaConf.to_container(compose("train", parent), resolve=True))
+    assert saved.ppo.learning_rate == 1e-3 and saved.ppo.learning_rate_steps and saved.env.init_joint_vel == "zero"
+    fine = ["+experiment=robust", "action=task"]
+    given = compose("train", fine)
+    assert given.ppo.learning_rate == compose("train", []).ppo.learning_rate  # the value that was dropped
+    cfg, changed = resumed_config(saved, given, override_keys(fine))
+    assert cfg.ppo.learning_rate == given.ppo.learning_rate and list(cfg.ppo.learning_rate_steps) == []
+    assert cfg.env.init_joint_vel == "reference" and cfg.randomize.name == "robust"
+    assert {"ppo.learning_rate", "ppo.learning_rate_steps", "env.init_joint_vel"} <= set(changed)
+    # the keys of included experiments and of group overrides count too
+    assert {"ppo", "env.max_tilt_deg", "env.init_joint_vel"} <= set(experiment_keys("ablate_adam_paper"))
+    assert "experiment_name" not in experiment_keys("robust") and experiment_keys("no_such_recipe") == []
+
+
 def _start(args, run, tmp_path):
     return subprocess.Popen([sys.executable, "-m", "tsloco.train", *TINY, "train.iterations=1000", *args,
                              f"hydra.run.dir={run}"], cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,

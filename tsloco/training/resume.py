@@ -52,14 +52,41 @@ RECIPE_KEYS = ("ppo.learning_rate", "ppo.schedule", "ppo.learning_rate_steps", "
 
 
 def override_keys(overrides) -> list[str]:
-    """The config keys of Hydra command-line overrides (``+``/``~`` prefixes dropped)."""
+    """The config keys of Hydra command-line overrides (``+``/``~`` prefixes dropped);
+    ``+experiment=NAME`` stands for the keys its file sets (:func:`experiment_keys`)."""
     keys = []
     for o in overrides:
         if "=" not in o and not o.startswith("~"):
             continue
-        k = o.split("=", 1)[0].lstrip("+~")
-        if k not in ("resume", "fork"):
+        k, _, value = o.partition("=")
+        k = k.lstrip("+~")
+        if k == "experiment" and value:
+            keys.extend(experiment_keys(value))
+        elif k not in ("resume", "fork"):
             keys.append(k)
+    return keys
+
+
+def experiment_keys(name: str, _seen: tuple = ()) -> list[str]:
+    """The keys ``conf/experiment/<name>.yaml`` sets, whatever their values: its own leaves, the
+    group of each ``override /<group>: choice`` and the keys of the experiments it includes.
+
+    A key the experiment sets to the value of ``conf/train.yaml``'s default is still set: on
+    resume it replaces the run's value (a fine-tune from a run whose value differs)."""
+    from tsloco.defaults import CONF_DIR
+
+    path = os.path.join(CONF_DIR, "experiment", f"{name}.yaml")
+    if name in _seen or not os.path.isfile(path):
+        return []  # an unknown experiment: Hydra's own error names it
+    node = OmegaConf.to_container(OmegaConf.load(path), resolve=False)
+    keys = []
+    for entry in node.pop("defaults", None) or []:
+        if isinstance(entry, str) and entry != "_self_":
+            keys.extend(experiment_keys(entry, (*_seen, name)))
+        elif isinstance(entry, dict):
+            keys.extend(k.split()[-1].lstrip("/") for k in entry if k.split()[-1].lstrip("/") != "hydra")
+    keys.extend(k for k in config_leaves({k: v for k, v in node.items() if k != "hydra"})
+                if k not in EXPERIMENT_KEYS)
     return keys
 
 
