@@ -21,8 +21,9 @@ Outputs in ``--out`` (default ``outputs/figures/robust_compare``): ``pushes/`` a
 ``axes/<axis>/`` (each the sweep's own files, ``pushes/robustness.png`` the survival heatmaps
 side by side), ``compare.csv`` (per policy, axis, value and push magnitude, the directions
 pooled: episodes, falls, survival with its 95 % Clopper–Pearson interval, median time to
-recover) and ``compare.png`` (survival under the lateral push against each axis's values, a
-line per policy, the intervals as bars).
+recover), ``compare.md`` (the same as one markdown table, a column per policy: the
+docs' table) and ``compare.png`` (survival under the lateral push against each axis's
+values, a line per policy, the intervals as bars).
 
 A policy's episode sets already in ``--out`` are reused (the sweep's ``sweep_key.json``: same checkpoint file, same
 settings), unless ``--fresh``: adding a policy to the comparison evaluates only that policy.
@@ -129,8 +130,11 @@ def run(a):
         rows.append(pooled(s, axis))
     table = pd.concat(rows, ignore_index=True)
     table.to_csv(os.path.join(out, "compare.csv"), index=False)
+    md = markdown(table, a.axis_force)
+    with open(os.path.join(out, "compare.md"), "w") as f:
+        f.write(md)
     _figure(table, list(table["policy"].unique()), axes, a.axis_force, os.path.join(out, "compare.png"))
-    return {"out": out, "table": table, "pushes": pushes}
+    return {"out": out, "table": table, "pushes": pushes, "markdown": md}
 
 
 def _figure(table: pd.DataFrame, policies, axes, force: float, path: str) -> str:
@@ -167,9 +171,36 @@ def _figure(table: pd.DataFrame, policies, axes, force: float, path: str) -> str
     return save_figure(fig, path)
 
 
+def markdown(table: pd.DataFrame, force: float) -> str:
+    """The comparison as one markdown table: a row per push magnitude (all directions) and per
+    axis value under the lateral push, a column per policy: survived / episodes and the 95 %
+    interval; the last column the median time to recover, per policy."""
+    policies = list(table["policy"].unique())
+    rows = []
+    for axis in table["axis"].unique():
+        t = table[table["axis"] == axis]
+        if axis != "push":
+            t = t[t["force_N"] == force]
+        for key, g in t.groupby("force_N" if axis == "push" else "value", sort=False):
+            label = f"push {key:g} N, all directions" if axis == "push" else \
+                f"{axis} {str(key).strip('[]').split(',')[0]}, {force:g} N lateral"
+            cells, rec = [], []
+            for pol in policies:
+                r = g[g["policy"] == pol]
+                if r.empty:
+                    cells.append("")
+                    rec.append("")
+                    continue
+                r = r.iloc[0]
+                cells.append(f"{int(r.episodes - r.falls)}/{int(r.episodes)} ({r.survival_lo:.2f}–{r.survival_hi:.2f})")
+                rec.append("—" if pd.isna(r.recover_s_median) else f"{r.recover_s_median:.2f}")
+            rows.append(f"| {label} | " + " | ".join(cells) + " | " + " / ".join(rec) + " |")
+    head = "| cell | " + " | ".join(f"`{p}`" for p in policies) + " | median recovery (s) |"
+    return "\n".join([head, "|" + "---|" * (len(policies) + 2), *rows]) + "\n"
+
+
 def report(res):
-    with pd.option_context("display.width", 160):
-        print(res["table"].to_string(index=False))
+    print(res["markdown"])
     print(f"-> {res['out']}")
 
 

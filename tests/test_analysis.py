@@ -579,6 +579,10 @@ def test_robust_compare_pools_the_push_sweep_and_the_axes(tmp_path):
     assert (t["survival_lo"] <= t["survival"]).all() and (t["survival"] <= t["survival_hi"]).all()
     eps = pd.read_csv(tmp_path / "pushes" / "episodes.csv")
     assert push.loc[300.0, "falls"] == eps[eps["force_N"] == 300]["fell"].sum()
+    md = (tmp_path / "compare.md").read_text().splitlines()
+    assert md[0].startswith("| cell | `zero (task)` |") and len(md) == 2 + 2 + 3  # 2 magnitudes, 3 delays
+    k = int(push.loc[300.0, "episodes"] - push.loc[300.0, "falls"])
+    assert md[3].startswith(f"| push 300 N, all directions | {k}/4 (")
 
 
 # --- policy steps (analysis/policy_steps.py) --------------------------------------------------
