@@ -280,7 +280,8 @@ def _figure(summary: pd.DataFrame, labels: list[str], path: str) -> str:
                     ax.text(j, i, f"{grid[i, j]:.0%}", ha="center", va="center", fontsize=8)
         ax.set_xticks(range(len(dirs)), dirs, rotation=30)
         ax.set_yticks(range(len(forces)), [f"{f:g}" for f in forces])
-        ax.set(title=label, xlabel="push direction (heading frame)", ylabel="push force (N)")
+        ax.set(title=label, xlabel="push direction (heading frame)")
+    axes[0][0].set_ylabel("push force (N)")
     fig.colorbar(im, ax=axes[0].tolist(), label="survival")
     return save_figure(fig, path)
 
