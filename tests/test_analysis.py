@@ -585,6 +585,36 @@ def test_robust_compare_pools_the_push_sweep_and_the_axes(tmp_path):
     assert md[3].startswith(f"| push 300 N, all directions | {k}/4 (")
 
 
+def test_robust_cells_count_each_cell_as_its_own_sweep_and_judge_it(trained, tmp_path):
+    """The candidate's cells: the lateral count is seeds 1 and 2 of the sweep together, each cell
+    as robustness.py counts it, the bar as walking_bar.py evaluates it (seed 0, then 11), and
+    each verdict against its bar; a second call reuses every sweep."""
+    from analysis import robust_cells, robustness
+
+    task = find_runs([str(trained)])[0]
+    ckpt = os.path.join(task, "checkpoints", "model_2.pt")
+    small = ["--phases", "0", "--speeds", "0.5", "--seconds", "0.6", "--push-time", "0.25"]
+    res = robust_cells.main(["--policy", ckpt, *small, "--bar-seconds", "2.2", "--bar-episodes", "1",
+                             "--out", str(tmp_path / "c")])
+    row = res["table"].iloc[0]
+    lateral = [robustness.main(["--policy", ckpt, *small, "--forces", "200", "--directions", "left,right",
+                                "--seed", str(s), "--out", str(tmp_path / f"l{s}")])["summary"] for s in (1, 2)]
+    k = sum(int((t["episodes"] - t["falls"]).sum()) for t in lateral)
+    assert (row.lateral_survived, row.lateral_episodes) == (k, 4) and row.all300_episodes == 4
+    assert row.lateral_met == (k / 4 >= 0.95) and row.sensors_episodes == 2
+    assert row.sensors_loss == pytest.approx(row.sensors_without - row.sensors_survived / 2)
+    bar = walking_bar.bar_row(ckpt, walking_bar.parse_args([task, "--seconds", "2.2", "--episodes", "1"]))
+    assert np.isclose(row.bar_speed_error, bar["max_speed_error"], equal_nan=True) and row.bar_walks == bar["walks"]
+    assert row.bar_falls == bar["falls"] and row.bar_tilt_deg == pytest.approx(bar["max_tilt_deg"])
+    assert row.done == (row.lateral_met and row.all300_met and row.sensors_met and row.bar_met)
+    md = (tmp_path / "c" / "cells.md").read_text().splitlines()
+    assert md[2].startswith(f"| `{ckpt}` | 2 | {k} of 4 (")
+    stamp = os.stat(next((tmp_path / "c").rglob("rollouts.parquet"))).st_mtime_ns
+    robust_cells.main(["--policy", ckpt, *small, "--bar-seconds", "2.2", "--bar-episodes", "1",
+                       "--out", str(tmp_path / "c")])
+    assert os.stat(next((tmp_path / "c").rglob("rollouts.parquet"))).st_mtime_ns == stamp
+
+
 # --- policy steps (analysis/policy_steps.py) --------------------------------------------------
 @pytest.fixture(scope="module")
 def saved_every_iteration(tmp_path_factory):
