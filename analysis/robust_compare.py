@@ -94,7 +94,8 @@ def _sweep(a, policies, out: str, forces: str, directions: str, vary=None, fixed
     args = [x for p in policies for x in ("--policy", p)]
     args += ["--speeds", a.speeds, "--forces", forces, "--directions", directions, "--phases", a.phases,
              "--seconds", str(a.seconds), "--seed", str(a.seed), "--workers", str(a.workers), "--out", out]
-    args += [x for s in fixed for x in ("--set", s)] + (["--vary", vary] if vary else []) + (["--fresh"] if a.fresh else [])
+    args += [x for s in fixed for x in ("--set", s)] + (["--vary", vary] if vary else [])
+    args += ["--fresh"] if a.fresh else []
     robustness.run(robustness.parse_args(args))
     return pd.read_csv(os.path.join(out, "episodes.csv"), dtype={"value": str})  # values as --vary wrote them
 
@@ -192,7 +193,8 @@ def markdown(table: pd.DataFrame, force: float) -> str:
                     rec.append("")
                     continue
                 r = r.iloc[0]
-                cells.append(f"{int(r.episodes - r.falls)}/{int(r.episodes)} ({r.survival_lo:.2f}–{r.survival_hi:.2f})")
+                k = int(r.episodes - r.falls)
+                cells.append(f"{k}/{int(r.episodes)} ({r.survival_lo:.2f}–{r.survival_hi:.2f})")
                 rec.append("—" if pd.isna(r.recover_s_median) else f"{r.recover_s_median:.2f}")
             rows.append(f"| {label} | " + " | ".join(cells) + " | " + " / ".join(rec) + " |")
     head = "| cell | " + " | ".join(f"`{p}`" for p in policies) + " | median recovery (s) |"

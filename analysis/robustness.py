@@ -197,7 +197,8 @@ def _evaluate(spec: dict, overrides: list[str], speeds, a, where: str) -> pd.Dat
     from tsloco.eval import EvalError, run_eval
     from tsloco.provenance import git_sha
 
-    key = {"policy": spec["policy"], "checkpoint_sha1": spec.get("sha1"), "overrides": [o for o in overrides if not o.startswith("workers=")],  # threads: same episodes
+    key = {"policy": spec["policy"], "checkpoint_sha1": spec.get("sha1"),
+           "overrides": [o for o in overrides if not o.startswith("workers=")],  # threads change no episode
            "speeds": [float(v) for v in speeds], "seconds": float(a.seconds), "seed": int(a.seed)}
     key_path, table = os.path.join(where, "sweep_key.json"), os.path.join(where, "rollouts.parquet")
     if not a.fresh and os.path.isfile(key_path) and os.path.isfile(table):

@@ -302,7 +302,8 @@ def run(a) -> dict:
     runs.to_csv(os.path.join(out, "runs.csv"), index=False)
     points.to_csv(os.path.join(out, "points.csv"), index=False)
     view = ("late tilt" if a.late_tilt else "the bar") + (", confirmed" if a.confirmed else "")
-    res = {"view": view, "runs": runs.to_dict("records"), "points": points.to_dict("records"), "comparisons": comparisons,
+    res = {"view": view, "runs": runs.to_dict("records"), "points": points.to_dict("records"),
+           "comparisons": comparisons,
            "left_out": other, "out": out, "figure": _plot_sweep(runs, points, os.path.join(out, "step_sweep.png")),
            "profile": _plot_profile(runs, conditions, os.path.join(out, "profile.png"), rng)}
     write_json(res, os.path.join(out, "step_sweep.json"))

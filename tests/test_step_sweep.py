@@ -109,7 +109,10 @@ def test_late_tilt_view_counts_the_bar_with_its_tilt_limit_from_one_second(tmp_p
     t["walks_late_tilt_confirmed"] = [np.nan if i < 60 else i >= 60 for i in t.iteration]
     t["walks_confirmed"] = [True if w else np.nan for w in t.walks]
     t.to_csv(path, index=False)
-    runs = lambda *flags: pd.DataFrame(step_sweep.main([r, *flags, "--out", str(tmp_path / "o")])["runs"]).iloc[0]  # noqa: E731
+
+    def runs(*flags):
+        return pd.DataFrame(step_sweep.main([r, *flags, "--out", str(tmp_path / "o")])["runs"]).iloc[0]
+
     bar, late = runs(), runs("--late-tilt")
     assert bar["first_samples"] == 500000 and late["first_samples"] == 200000
     assert late["hold_samples"] == 200000 and bar["hold_samples"] == 500000
