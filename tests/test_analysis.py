@@ -615,6 +615,47 @@ def test_robust_cells_count_each_cell_as_its_own_sweep_and_judge_it(trained, tmp
     assert os.stat(next((tmp_path / "c").rglob("rollouts.parquet"))).st_mtime_ns == stamp
 
 
+def test_robust_stop_rule_fires_at_the_first_checkpoint_no_better_while_the_bar_holds():
+    from analysis.robust_progress import stop_rule
+
+    lateral = pd.Series({1100: 0.2, 1200: 0.6, 1300: 0.6, 1400: 0.9, 1500: 0.8, 1600: 1.0})
+    # 1300 is no better than 1200 but 1200 misses the bar; 1500 is no better and 1400 and 1500 walk
+    walks = pd.Series({1200: False, 1300: True, 1400: True, 1500: True, 1600: True})
+    rule = stop_rule(lateral, walks, 100)
+    assert rule["fires_at"] == 1500 and rule["candidates"] == [1400] and rule["best_survival"] == 0.9
+    rule = stop_rule(lateral, walks.drop(1500), 100)  # 1500 not put to the bar: it does not walk
+    assert rule["fires_at"] is None and rule["candidates"] == [1600]
+    empty = stop_rule(lateral, pd.Series(dtype=bool), 100)
+    assert empty["fires_at"] is None and empty["candidates"] == []
+
+
+def test_robust_progress_keeps_its_tables_in_the_run_and_evaluates_only_new_checkpoints(trained, tmp_path):
+    import shutil
+
+    from analysis import robust_progress
+
+    run = shutil.copytree(find_runs([str(trained)])[0], tmp_path / "robust_task_s0")
+    args = [str(run), "--every", "1", "--start", "1", "--phases", "0", "--seconds", "0.6", "--push-time", "0.25",
+            "--bar-seconds", "0.5", "--bar-episodes", "1", "--out", str(tmp_path / "o")]
+    res = robust_progress.main(args)
+    for f in ("robustness_curve.csv", "robustness_curve_all300.csv", "walking_bar.csv"):
+        assert (run / f).is_file(), f
+    lateral = pd.read_csv(run / "robustness_curve.csv")
+    its = sorted(lateral["iteration"].unique())
+    assert its and set(pd.read_csv(run / "walking_bar.csv")["iteration"]) == set(its)
+    assert set(lateral["direction"]) == {"left", "right", "all"}
+    assert set(pd.read_csv(run / "robustness_curve_all300.csv")["direction"]) == {"forward", "backward", "left",
+                                                                                 "right", "all"}
+    v = res["runs"]["robust_task_s0"]
+    assert v["cap"] is None  # not a fork: no recipe cap
+    assert v["verdict"].startswith("the stop rule fires" if v["fires_at"] is not None else "the stop rule has not")
+    before = {f: pd.read_csv(run / f) for f in ("robustness_curve.csv", "walking_bar.csv")}
+    robust_progress.main(args)  # nothing new to evaluate: the same tables
+    for f, t in before.items():
+        assert pd.read_csv(run / f).equals(t), f
+    assert "### robust_task_s0" in (tmp_path / "o" / "progress.md").read_text()
+
+
 # --- policy steps (analysis/policy_steps.py) --------------------------------------------------
 @pytest.fixture(scope="module")
 def saved_every_iteration(tmp_path_factory):
