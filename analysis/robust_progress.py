@@ -82,6 +82,10 @@ def update(run: str, a, folder: str) -> dict[str, pd.DataFrame]:
             shutil.copyfile(mine, staged)
         elif os.path.isfile(staged):
             os.remove(staged)  # not this run's table
+        if not os.path.isfile(staged) and not walking_bar.checkpoints(run, a.every, start, latest=False):
+            tables[fname] = pd.DataFrame(columns=["iteration", "direction", "survival", "walks", "falls",
+                                                  "max_speed_error", "max_tilt_deg"])
+            continue  # no grid checkpoint from its start yet
         if curve is None:
             args = walking_bar.parse_args([run, *grid, "--seconds", str(a.bar_seconds),
                                            "--episodes", str(a.bar_episodes), "--out", stage])
@@ -98,6 +102,8 @@ def update(run: str, a, folder: str) -> dict[str, pd.DataFrame]:
 
 def pooled(curve: pd.DataFrame) -> pd.Series:
     """Survival per iteration, the directions pooled."""
+    if curve.empty:
+        return pd.Series(dtype=float)
     kind = "all" if (curve["direction"] == "all").any() else curve["direction"].iloc[0]
     return curve[curve["direction"] == kind].set_index("iteration")["survival"]
 

@@ -654,6 +654,11 @@ def test_robust_progress_keeps_its_tables_in_the_run_and_evaluates_only_new_chec
     for f, t in before.items():
         assert pd.read_csv(run / f).equals(t), f
     assert "### robust_task_s0" in (tmp_path / "o" / "progress.md").read_text()
+    fresh = shutil.copytree(find_runs([str(trained)])[0], tmp_path / "early" / "robust_task_s1")
+    res = robust_progress.main([str(fresh), *args[1:-2], "--bar-start", "99", "--all300-start", "99",
+                                "--out", str(tmp_path / "o2")])  # no checkpoint from their start yet: not an error
+    assert not (fresh / "walking_bar.csv").exists() and (fresh / "robustness_curve.csv").is_file()
+    assert res["runs"]["robust_task_s1"]["candidates"] == []
 
 
 # --- policy steps (analysis/policy_steps.py) --------------------------------------------------
