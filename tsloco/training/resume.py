@@ -83,8 +83,9 @@ def experiment_keys(name: str, _seen: tuple = ()) -> list[str]:
     for entry in node.pop("defaults", None) or []:
         if isinstance(entry, str) and entry != "_self_":
             keys.extend(experiment_keys(entry, (*_seen, name)))
-        elif isinstance(entry, dict):
-            keys.extend(k.split()[-1].lstrip("/") for k in entry if k.split()[-1].lstrip("/") != "hydra")
+        elif isinstance(entry, dict):  # "override /group/sub": the config subtree group.sub
+            groups = (k.split()[-1].strip("/").replace("/", ".") for k in entry)
+            keys.extend(g for g in groups if g.split(".")[0] != "hydra")
     keys.extend(k for k in config_leaves({k: v for k, v in node.items() if k != "hydra"})
                 if k not in EXPERIMENT_KEYS)
     return keys
