@@ -104,8 +104,7 @@ def pooled(curve: pd.DataFrame) -> pd.Series:
     """Survival per iteration, the directions pooled."""
     if curve.empty:
         return pd.Series(dtype=float)
-    kind = "all" if (curve["direction"] == "all").any() else curve["direction"].iloc[0]
-    return curve[curve["direction"] == kind].set_index("iteration")["survival"]
+    return robustness_curve.pooled_rows(curve).set_index("iteration")["survival"]
 
 
 def stop_rule(lateral: pd.Series, walks: pd.Series, every: int) -> dict:

@@ -155,10 +155,17 @@ def run(a) -> dict:
     return res
 
 
+def pooled_rows(table: pd.DataFrame) -> pd.DataFrame:
+    """A curve table's rows with the directions pooled (``all``; the one direction if only one)."""
+    if table.empty:
+        return table
+    return table[table["direction"] == ("all" if (table["direction"] == "all").any() else table["direction"].iloc[0])]
+
+
 def report(res: dict) -> None:
     for name, r in res.items():
         t = r["table"]
-        pooled = t[t["direction"] == ("all" if (t["direction"] == "all").any() else t["direction"].iloc[0])]
+        pooled = pooled_rows(t)
         last = pooled[pooled["iteration"] == pooled["iteration"].max()]
         text = ", ".join(f"{row.force_N:g} N {row.survival:.0%}" for row in last.itertuples())
         print(f"{name}: {t['iteration'].nunique()} checkpoints; at iteration {int(last['iteration'].iloc[0])} "
