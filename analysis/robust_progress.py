@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import shutil
 import sys
 
 import numpy as np
@@ -75,27 +74,22 @@ def update(run: str, a, folder: str) -> dict[str, pd.DataFrame]:
     for fname, curve in TABLES.items():
         start = a.start if starts[fname] is None else starts[fname]
         grid = ["--every", str(a.every), "--start", str(start), "--skip-latest"]
-        stage = os.path.join(folder, fname.removesuffix(".csv"))
+        stage = os.path.join(folder, fname.removesuffix(".csv"))  # the sweeps' options and figures
         os.makedirs(stage, exist_ok=True)
-        mine, staged = os.path.join(run, fname), os.path.join(stage, f"{name}.csv")
-        if os.path.isfile(mine):
-            shutil.copyfile(mine, staged)
-        elif os.path.isfile(staged):
-            os.remove(staged)  # not this run's table
-        if not os.path.isfile(staged) and not walking_bar.checkpoints(run, a.every, start, latest=False):
+        mine = os.path.join(run, fname)
+        if not os.path.isfile(mine) and not walking_bar.checkpoints(run, a.every, start, latest=False):
             tables[fname] = pd.DataFrame(columns=["iteration", "direction", "survival", "walks", "falls",
                                                   "max_speed_error", "max_tilt_deg"])
             continue  # no grid checkpoint from its start yet
         if curve is None:
             args = walking_bar.parse_args([run, *grid, "--seconds", str(a.bar_seconds),
                                            "--episodes", str(a.bar_episodes), "--out", stage])
-            table = walking_bar.sweep(run, args, stage)
+            table = walking_bar.sweep(run, args, stage, table=mine)
         else:
             args = robustness_curve.parse_args([run, *grid, *curve, "--phases", a.phases, "--seconds", str(a.seconds),
                                                 "--push-time", str(a.push_time), "--workers", str(a.workers),
                                                 "--out", stage])
-            table = robustness_curve.curve(run, args, stage)
-        shutil.copyfile(staged, mine)
+            table = robustness_curve.curve(run, args, stage, table=mine)
         tables[fname] = table
     return tables
 

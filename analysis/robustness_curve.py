@@ -87,11 +87,13 @@ def checkpoint_rows(ckpt: str, a) -> list[dict]:
     return rows
 
 
-def curve(run: str, a, folder: str) -> pd.DataFrame:
+def curve(run: str, a, folder: str, table: str | None = None) -> pd.DataFrame:
+    """The run's curve table, with the checkpoints it lacks evaluated: kept at ``table``
+    (default ``<folder>/<run>.csv``), its options and figure in ``folder``."""
     from tqdm import tqdm
 
     name = os.path.basename(os.path.abspath(run))
-    path, meta = os.path.join(folder, f"{name}.csv"), os.path.join(folder, f"{name}.json")
+    path, meta = table or os.path.join(folder, f"{name}.csv"), os.path.join(folder, f"{name}.json")
     old = pd.read_csv(path) if os.path.isfile(path) else pd.DataFrame(columns=["iteration"])
     if len(old) and os.path.isfile(meta):
         with open(meta) as f:

@@ -9,7 +9,8 @@ a training goes on.
 
 Outputs per run, in ``--out`` (default ``outputs/figures/walking_bar``):
 ``<run>.csv`` (one row per checkpoint: iteration, samples, walks, falls, the worst
-speed error and tilt, and per commanded speed its error and tilt) and ``<run>.png``
+speed error and tilt, and per commanded speed its error and tilt; with ``--in-run`` it is
+the run's own ``<run>/walking_bar.csv``, read and written in place) and ``<run>.png``
 (falls, speed error and tilt against samples, with the bar's limits). The report
 gives the first checkpoint that walks and whether every later one does too.
 
@@ -49,6 +50,7 @@ from analysis.common import (AnalysisError, checkpoint_position, cli, find_runs,
                              write_json)
 
 SPEEDS = (0.0, 0.5, 1.0, 1.5, 2.0)
+TABLE = "walking_bar.csv"  # the run's own table (--in-run)
 
 
 def parse_args(argv=None):
@@ -67,8 +69,13 @@ def parse_args(argv=None):
                    help="evaluate again the table's rows that lack the late-tilt columns (their checkpoint must exist)")
     p.add_argument("--confirm-seed", type=int, default=None, metavar="N",
                    help="evaluate every walking checkpoint again with evaluation seed N (walks_confirmed)")
+    p.add_argument("--in-run", action="store_true",
+                   help="keep each run's table in the run, <run>/walking_bar.csv (what samples_to_walk.py and "
+                        "step_sweep.py read), instead of <out>/<run>.csv")
     p.add_argument("--out", default=None)
     a = p.parse_args(argv)
+    if a.in_run and any(r.startswith("pretrained:") for r in a.runs):
+        p.error("--in-run needs run directories: a shipped policy has no run to keep its table in")
     if a.confirm_seed == 0:
         p.error("--confirm-seed must differ from the bar's own evaluation seed, 0")
     if a.every < 1 or a.episodes < 1 or a.seconds <= 0:
@@ -205,11 +212,13 @@ def confirm(run: str, a, rows: list[dict], path: str) -> list[dict]:
     return rows
 
 
-def sweep(run: str, a, folder: str) -> pd.DataFrame:
+def sweep(run: str, a, folder: str, table: str | None = None) -> pd.DataFrame:
+    """The run's walking-bar table, with the checkpoints it lacks evaluated: kept at ``table``
+    (default ``<folder>/<run>.csv``), its figure in ``folder``."""
     from tqdm import tqdm
 
     name = os.path.basename(os.path.abspath(run))
-    path = os.path.join(folder, f"{name}.csv")
+    path = table or os.path.join(folder, f"{name}.csv")
     old = pd.read_csv(path) if os.path.isfile(path) else pd.DataFrame(columns=["checkpoint", "iteration"])
     done = set(old["iteration"].astype(int)) if len(old) else set()
     rows = old.to_dict("records")
@@ -273,9 +282,9 @@ def run(a) -> dict:
     folder = out_dir(a.out, "walking_bar")
     res = {}
     for r in find_runs(a.runs):
-        table = sweep(r, a, folder)
-        res[os.path.basename(os.path.abspath(r))] = {**first_walking(table), "table": os.path.join(
-            folder, f"{os.path.basename(os.path.abspath(r))}.csv")}
+        path = os.path.join(r, TABLE) if a.in_run else os.path.join(folder, f"{os.path.basename(os.path.abspath(r))}.csv")
+        table = sweep(r, a, folder, table=path)
+        res[os.path.basename(os.path.abspath(r))] = {**first_walking(table), "table": path}
     write_json(res, os.path.join(folder, "walking_bar.json"))
     return res
 

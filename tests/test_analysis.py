@@ -384,6 +384,15 @@ def test_walking_bar_confirms_a_walk_on_fresh_episodes(trained, tmp_path):
     assert bool(late.walks_confirmed.iloc[0]) == again["walks"] and int(late.confirm_seed.iloc[0]) == 5
     with pytest.raises(SystemExit):
         walking_bar.main([*args, "--confirm-seed", "0"])  # the bar's own seed confirms nothing
+    import shutil
+
+    copy = shutil.copytree(task, tmp_path / "runs" / name)  # --in-run: the table is the run's own, in place
+    shutil.copyfile(path, copy / "walking_bar.csv")
+    res = walking_bar.main([str(copy), *args[1:-2], "--in-run", "--confirm-seed", "5", "--out", str(tmp_path / "w2")])
+    assert res[name]["table"] == str(copy / "walking_bar.csv") and not (tmp_path / "w2" / f"{name}.csv").exists()
+    assert pd.read_csv(copy / "walking_bar.csv").equals(late)  # already confirmed there: nothing evaluated
+    with pytest.raises(SystemExit):
+        walking_bar.main(["pretrained:task", "--in-run"])  # a shipped policy has no run to keep it in
 
 
 def test_robustness_curve_over_checkpoints(trained, tmp_path, capsys):
