@@ -17,7 +17,9 @@ For every ``--policy`` (``pretrained:NAME``, a run directory or ``.pt``), throug
 Written to ``--out`` (default ``outputs/figures/robust_cells``): per policy and cell the
 sweep's folder (``<policy>/<cell>/``, its ``episodes.csv``), and ``cells.csv`` and
 ``cells.md`` (a row per policy: each cell's count with its 95 % Clopper–Pearson interval and
-whether it is met). A sweep already in ``--out`` is reused (``robustness.py``'s
+whether it is met). With ``--in-run`` each checkpoint's row is also kept in its run, in
+``<run>/robust_cells.csv`` (a row per checkpoint, replaced when measured again), so a
+committed run carries its cells. A sweep already in ``--out`` is reused (``robustness.py``'s
 ``sweep_key.json``), so a policy measured once costs nothing the second time.
 
     python analysis/robust_cells.py --policy runs/robust_joint_s0/checkpoints/model_2000.pt
@@ -53,8 +55,13 @@ def parse_args(argv=None):
     p.add_argument("--bar-seconds", type=float, default=10.0, help="the walking bar's episode length (default 10)")
     p.add_argument("--bar-episodes", type=int, default=4, help="the walking bar's episodes per speed (default 4)")
     p.add_argument("--workers", type=int, default=1, help="threads stepping the simulations")
+    p.add_argument("--in-run", action="store_true",
+                   help="also keep each checkpoint's row in its run's robust_cells.csv")
     p.add_argument("--out", default=None, help="output folder (default outputs/figures/robust_cells)")
-    return p.parse_args(argv)
+    a = p.parse_args(argv)
+    if a.in_run and any(x.startswith("pretrained:") for x in a.policy):
+        p.error("--in-run needs run checkpoints: a shipped policy has no run to keep its row in")
+    return a
 
 
 def _sweep(a, policy: str, out: str, forces: str, directions: str, seed: int, fixed=()) -> tuple[int, int]:
@@ -87,7 +94,8 @@ def measure(a, policy: str, out: str) -> dict:
     bar_args = walking_bar.parse_args([policy, "--seconds", str(a.bar_seconds), "--episodes", str(a.bar_episodes)])
     bar = walking_bar.bar_row(ckpt, bar_args)
     again = walking_bar.bar_row(ckpt, bar_args, seed=CONFIRM_SEED)
-    row = {"policy": policy, "iteration": bar["iteration"], "samples": bar["samples"]}
+    row = {"policy": policy, "iteration": bar["iteration"], "samples": bar["samples"],
+           "phases": a.phases, "seconds": a.seconds, "bar_seconds": a.bar_seconds, "bar_episodes": a.bar_episodes}
     for name, c in (("lateral", lateral), ("all300", all300), ("sensors", sensors)):
         row.update({f"{name}_{k}": v for k, v in c.items()})
     row.update(lateral_met=lateral["survival"] >= LATERAL_MIN, all300_met=all300["survival"] >= ALL300_MIN,
@@ -117,9 +125,28 @@ def markdown(table: pd.DataFrame) -> str:
     return "\n".join(rows) + "\n"
 
 
+TABLE = "robust_cells.csv"  # a run's own rows (--in-run)
+
+
+def keep_in_run(policy: str, row: dict) -> str:
+    """``row`` into ``<run>/robust_cells.csv``, replacing that iteration's row; its path."""
+    from tsloco.runs import open_run
+
+    path = os.path.join(open_run(policy).run_dir, TABLE)
+    old = pd.read_csv(path) if os.path.isfile(path) else pd.DataFrame(columns=["iteration"])
+    old = old[old["iteration"].astype(int) != int(row["iteration"])]
+    table = pd.concat([old, pd.DataFrame([row])], ignore_index=True) if len(old) else pd.DataFrame([row])
+    table.sort_values("iteration", kind="stable").to_csv(path, index=False)
+    return path
+
+
 def run(a):
     out = out_dir(a.out, "robust_cells")
-    table = pd.DataFrame([measure(a, p, out) for p in a.policy])
+    rows = [measure(a, p, out) for p in a.policy]
+    if a.in_run:
+        for p, r in zip(a.policy, rows):
+            keep_in_run(p, r)
+    table = pd.DataFrame(rows)
     table.to_csv(os.path.join(out, "cells.csv"), index=False)
     md = markdown(table)
     with open(os.path.join(out, "cells.md"), "w") as f:

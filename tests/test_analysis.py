@@ -622,6 +622,16 @@ def test_robust_cells_count_each_cell_as_its_own_sweep_and_judge_it(trained, tmp
     robust_cells.main(["--policy", ckpt, *small, "--bar-seconds", "2.2", "--bar-episodes", "1",
                        "--out", str(tmp_path / "c")])
     assert os.stat(next((tmp_path / "c").rglob("rollouts.parquet"))).st_mtime_ns == stamp
+    import shutil
+
+    copy = shutil.copytree(task, tmp_path / "runs" / os.path.basename(task))  # --in-run: the row kept in the run
+    for _ in range(2):  # measured again: the row replaced, not repeated
+        robust_cells.main(["--policy", str(copy / "checkpoints" / "model_2.pt"), *small, "--bar-seconds", "2.2",
+                           "--bar-episodes", "1", "--out", str(tmp_path / "c"), "--in-run"])
+    kept = pd.read_csv(copy / "robust_cells.csv")
+    assert list(kept.iteration) == [2] and kept.lateral_survived.iloc[0] == k and kept.phases.iloc[0] == 0
+    with pytest.raises(SystemExit):
+        robust_cells.main(["--policy", "pretrained:task", "--in-run"])
 
 
 def test_robust_stop_rule_fires_at_the_first_checkpoint_no_better_while_the_bar_holds():
