@@ -130,9 +130,9 @@ TABLE = "robust_cells.csv"  # a run's own rows (--in-run)
 
 def keep_in_run(policy: str, row: dict) -> str:
     """``row`` into ``<run>/robust_cells.csv``, replacing that iteration's row; its path."""
-    from tsloco.runs import open_run
+    from tsloco.runs import resolve
 
-    path = os.path.join(open_run(policy).run_dir, TABLE)
+    path = os.path.join(resolve(policy)[0], TABLE)  # measure() opened the run already: no second load
     old = pd.read_csv(path) if os.path.isfile(path) else pd.DataFrame(columns=["iteration"])
     old = old[old["iteration"].astype(int) != int(row["iteration"])]
     table = pd.concat([old, pd.DataFrame([row])], ignore_index=True) if len(old) else pd.DataFrame([row])

@@ -40,7 +40,7 @@ from analysis.common import AnalysisError, cli, find_runs, load_metrics, out_dir
 # table in the run: (robustness_curve.py options) or None for the walking bar
 TABLES = {"robustness_curve.csv": ["--forces", "200", "--directions", "left,right"],
           "robustness_curve_all300.csv": ["--forces", "300", "--directions", "forward,backward,left,right"],
-          "walking_bar.csv": None}
+          walking_bar.TABLE: None}
 
 
 def parse_args(argv=None):
@@ -67,9 +67,8 @@ def parse_args(argv=None):
 
 def update(run: str, a, folder: str) -> dict[str, pd.DataFrame]:
     """The run's three tables, with the grid checkpoints they lack evaluated and written back."""
-    name = os.path.basename(os.path.abspath(run))
     starts = {"robustness_curve.csv": a.start, "robustness_curve_all300.csv": a.all300_start,
-              "walking_bar.csv": a.bar_start}
+              walking_bar.TABLE: a.bar_start}
     tables = {}
     for fname, curve in TABLES.items():
         start = a.start if starts[fname] is None else starts[fname]
@@ -84,7 +83,7 @@ def update(run: str, a, folder: str) -> dict[str, pd.DataFrame]:
         if curve is None:
             args = walking_bar.parse_args([run, *grid, "--seconds", str(a.bar_seconds),
                                            "--episodes", str(a.bar_episodes), "--out", stage])
-            table = walking_bar.sweep(run, args, stage, table=mine)
+            table = walking_bar.sweep(run, args, stage, mine)
         else:
             args = robustness_curve.parse_args([run, *grid, *curve, "--phases", a.phases, "--seconds", str(a.seconds),
                                                 "--push-time", str(a.push_time), "--workers", str(a.workers),
@@ -141,7 +140,7 @@ def run(a) -> dict:
         name = os.path.basename(os.path.abspath(r))
         t = update(r, a, os.path.join(out, "tables"))
         lateral, all300 = pooled(t["robustness_curve.csv"]), pooled(t["robustness_curve_all300.csv"])
-        bar = t["walking_bar.csv"].set_index("iteration")
+        bar = t[walking_bar.TABLE].set_index("iteration")
         walks = bar["walks"].astype(bool)
         rule = stop_rule(lateral, walks, a.every)
         samples = load_metrics(r).set_index("iteration")["samples"]

@@ -38,9 +38,8 @@ if __package__ in (None, ""):
     sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 from analysis.common import (SPACE_COLORS, AnalysisError, cli, find_runs, out_dir, run_info,  # noqa: E402
                              save_figure, space_order, write_json)
-from analysis.walking_bar import first_walking  # noqa: E402
+from analysis.walking_bar import TABLE, first_walking  # noqa: E402
 
-TABLE = "walking_bar.csv"
 COLUMNS = ("iteration", "samples", "walks")
 
 

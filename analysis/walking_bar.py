@@ -212,13 +212,12 @@ def confirm(run: str, a, rows: list[dict], path: str) -> list[dict]:
     return rows
 
 
-def sweep(run: str, a, folder: str, table: str | None = None) -> pd.DataFrame:
-    """The run's walking-bar table, with the checkpoints it lacks evaluated: kept at ``table``
-    (default ``<folder>/<run>.csv``), its figure in ``folder``."""
+def sweep(run: str, a, folder: str, path: str) -> pd.DataFrame:
+    """The run's walking-bar table, with the checkpoints it lacks evaluated: kept at ``path``
+    (``<folder>/<run>.csv``, or the run's own with ``--in-run``), its figure in ``folder``."""
     from tqdm import tqdm
 
     name = os.path.basename(os.path.abspath(run))
-    path = table or os.path.join(folder, f"{name}.csv")
     old = pd.read_csv(path) if os.path.isfile(path) else pd.DataFrame(columns=["checkpoint", "iteration"])
     done = set(old["iteration"].astype(int)) if len(old) else set()
     rows = old.to_dict("records")
@@ -282,9 +281,10 @@ def run(a) -> dict:
     folder = out_dir(a.out, "walking_bar")
     res = {}
     for r in find_runs(a.runs):
-        path = os.path.join(r, TABLE) if a.in_run else os.path.join(folder, f"{os.path.basename(os.path.abspath(r))}.csv")
-        table = sweep(r, a, folder, table=path)
-        res[os.path.basename(os.path.abspath(r))] = {**first_walking(table), "table": path}
+        name = os.path.basename(os.path.abspath(r))
+        path = os.path.join(r, TABLE) if a.in_run else os.path.join(folder, f"{name}.csv")
+        table = sweep(r, a, folder, path)
+        res[name] = {**first_walking(table), "table": path}
     write_json(res, os.path.join(folder, "walking_bar.json"))
     return res
 
